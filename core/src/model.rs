@@ -43,13 +43,17 @@ pub enum ModelKind {
     /// The thesis's simple model (§4.1.1, after Knothe & Stichel): a carbody
     /// on two wheelsets through one suspension stage.
     TwoAxle5,
+    /// The on-board observer's model: carbody and bogies bounce and pitch,
+    /// the wheels follow the rail (the vertical model with rigid contact).
+    Vertical6,
 }
 
 impl ModelKind {
-    pub const ALL: [ModelKind; 3] = [
+    pub const ALL: [ModelKind; 4] = [
         ModelKind::Half12,
         ModelKind::Vertical10,
         ModelKind::TwoAxle5,
+        ModelKind::Vertical6,
     ];
 
     pub const fn name(self) -> &'static str {
@@ -57,6 +61,7 @@ impl ModelKind {
             ModelKind::Half12 => "half12",
             ModelKind::Vertical10 => "vertical10",
             ModelKind::TwoAxle5 => "two-axle5",
+            ModelKind::Vertical6 => "vertical6",
         }
     }
 
@@ -108,6 +113,18 @@ impl ModelKind {
                 SecondaryVerticalDamping,
                 HalfBogieSpacing,
                 ContactStiffness,
+            ],
+            ModelKind::Vertical6 => &[
+                CarbodyMass,
+                CarbodyPitchInertia,
+                BogieMass,
+                BogiePitchInertia,
+                BogieHalfWheelbase,
+                PrimaryVerticalStiffness,
+                PrimaryVerticalDamping,
+                SecondaryVerticalStiffness,
+                SecondaryVerticalDamping,
+                HalfBogieSpacing,
             ],
             ModelKind::TwoAxle5 => &[
                 CarbodyMass,
@@ -266,6 +283,8 @@ pub type Half12 = Model<12, 4>;
 pub type Vertical10 = Model<10, 4>;
 /// The simple two-axle model.
 pub type TwoAxle5 = Model<5, 2>;
+/// The on-board observer's model.
+pub type Vertical6 = Model<6, 4>;
 
 impl<const N: usize, const W: usize> Model<N, W> {
     /// Position of coordinate `c`, if the model has it.
@@ -607,7 +626,8 @@ fn primary_longitudinal(p: &VehicleParams) -> Result<(f64, f64), ParamError> {
 /// are read when present (a model without bogies has no use for them).
 fn masses(p: &VehicleParams, radius: Option<f64>) -> Result<Masses, ParamError> {
     let present = |param| p.get(param).map_or(Ok(0.0), |_| p.require(param));
-    let wheelset = p.require(Param::WheelsetMass)?;
+    // Checked by the models that have wheelset coordinates.
+    let wheelset = present(Param::WheelsetMass)?;
     Ok(Masses {
         carbody: p.require(Param::CarbodyMass)?,
         carbody_pitch: p.require(Param::CarbodyPitchInertia)?,
@@ -709,6 +729,29 @@ pub fn vertical10(p: &VehicleParams) -> Result<Vertical10, ParamError> {
         );
     }
     Ok(b.finish(ModelKind::Vertical10, &masses(p, None)?, layout.wheel_x()))
+}
+
+/// The on-board observer's 6-coordinate model: carbody and bogies bounce and
+/// pitch on the secondary and primary vertical elements, the wheels follow
+/// the rail (each primary element's lower end is the rail height `w_i`).
+/// It is [`vertical10`] with an infinitely stiff contact: its M, K, C are
+/// that model's body block and its input matrices the body–wheelset coupling
+/// (tested). The wheelsets' own bounce (near 100 Hz on stiff contact) is far
+/// above the monitor's band, so the board does without it.
+pub fn vertical6(p: &VehicleParams) -> Result<Vertical6, ParamError> {
+    ModelKind::Vertical6.check(p)?;
+    let layout = BogieLayout::new(p)?;
+    use Coord::*;
+    let mut b = Builder::<6, 4>::new([
+        CarbodyZ,
+        CarbodyPitch,
+        BogieZ(1),
+        BogiePitch(1),
+        BogieZ(2),
+        BogiePitch(2),
+    ]);
+    b.add_bogie_suspension(&layout, secondary(p)?, primary_vertical(p)?);
+    Ok(b.finish(ModelKind::Vertical6, &masses(p, None)?, layout.wheel_x()))
 }
 
 /// The thesis's simple model (§4.1.1, eq. 4-1 to 4-6, after Knothe &

@@ -66,6 +66,7 @@ pub enum AnyModel {
     Half12(Box<model::Half12>),
     Vertical10(Box<model::Vertical10>),
     TwoAxle5(Box<model::TwoAxle5>),
+    Vertical6(Box<model::Vertical6>),
 }
 
 impl AnyModel {
@@ -75,6 +76,7 @@ impl AnyModel {
             ModelKind::Half12 => model::half12(p).map(|m| Self::Half12(Box::new(m))),
             ModelKind::Vertical10 => model::vertical10(p).map(|m| Self::Vertical10(Box::new(m))),
             ModelKind::TwoAxle5 => model::two_axle5(p).map(|m| Self::TwoAxle5(Box::new(m))),
+            ModelKind::Vertical6 => model::vertical6(p).map(|m| Self::Vertical6(Box::new(m))),
         };
         built.map_err(|e| vehicle.param_error(&e))
     }
@@ -105,6 +107,13 @@ macro_rules! with_model {
                 const $w: usize = 2;
                 const $s: usize = 10;
                 const $u: usize = 4;
+                $body
+            }
+            $crate::vehicle::AnyModel::Vertical6($m) => {
+                const $n: usize = 6;
+                const $w: usize = 4;
+                const $s: usize = 12;
+                const $u: usize = 8;
                 $body
             }
         }
