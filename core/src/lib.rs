@@ -19,11 +19,14 @@ pub mod kalman;
 pub mod linalg;
 pub mod modal;
 pub mod model;
+pub mod monitor;
+pub mod observer;
 pub mod params;
 pub mod presets;
 pub mod sample;
 pub mod sensor_health;
 pub mod statespace;
+pub mod suspension;
 pub mod track;
 
 pub use model::{Model, ModelKind};

@@ -1,0 +1,685 @@
+//! The onboard monitor: the pipeline a board or the simulator feeds sample by
+//! sample, and the events it emits.
+//!
+//! ```text
+//! Sample ─▶ sensor health ─▶ block average (1/D) ─▶ observer bank (13 filters)
+//!                                                   ├─ healthy: rail under wheelset 1 ─▶ track quality
+//!                                                   │           carbody floor accel.   ─▶ comfort
+//!                                                   │           own past estimates     ─▶ rail under bogie 2
+//!                                                   └─ all:     log-likelihoods        ─▶ suspension health
+//! ```
+//!
+//! Design ([`MonitorDesign::new`], f64, heavy: 13 observers × 8 speeds of
+//! Riccati solutions) is separate from running ([`Monitor::new`] borrows a
+//! design), so a board can keep a design computed off-line in flash, and a
+//! host computes the same design at start-up: the per-sample code is the same
+//! `f32` arithmetic on both.
+//!
+//! The observers run at the sample rate divided by [`MonitorDesign::decimation`]
+//! (about 250 Hz), on the mean of each block of samples, which they treat as
+//! the measurement at the block's centre time. A block with any sample that
+//! is unusable (a data-poisoning sensor fault, or missing) is not used: the
+//! observers only predict through it.
+//!
+//! Every capacity is a constant: [`EVENT_CAPACITY`] events queued (oldest
+//! dropped first, counted), [`MAX_FILL_SAMPLES`] samples bridged over a gap.
+
+use crate::comfort::{ComfortError, Weighting, WeightingFilter};
+use crate::event::{Event, EventKind, FloorPoint, ResetReason, SensorFaultKind};
+use crate::model::{self, ModelError};
+use crate::observer::{
+    self, DesignError, Filter, FilterDesign, FloorRows, ObserverConfig, RearInputs, Update,
+    FLOOR_POINTS, MEASUREMENTS, STATES, W1, W1_RATE,
+};
+use crate::params::{Param, ParamError, VehicleParams};
+use crate::sample::Sample;
+use crate::sensor_health::{self, HealthEvent, SensorHealth, SensorHealthConfig};
+use crate::suspension::{self, SuspensionConfig, SuspensionHealth, HYPOTHESES};
+use crate::track::{self, TrackConfig, TrackEvent, TrackQuality};
+
+/// Events the queue holds before the oldest is dropped.
+pub const EVENT_CAPACITY: usize = 64;
+/// Longest run of missing samples bridged by prediction; a longer gap resets
+/// the estimator.
+pub const MAX_FILL_SAMPLES: u32 = 2000;
+/// Target observer rate, Hz.
+pub const OBSERVER_RATE_HZ: f64 = 250.0;
+/// Mean normalised innovation squared (over about a second) above which the
+/// healthy observer counts as diverged (χ²(2) has mean 2).
+pub const DIVERGED_NIS: f32 = 200.0;
+/// After a reset or a sensor fault, estimates are held back from the
+/// comfort and suspension analyses for this long, s.
+pub const RESETTLE_S: f64 = 3.0;
+
+/// Measurements averaged to start the bias estimates after a (re)start, s.
+pub const BIAS_WARMUP_S: f64 = 2.0;
+
+/// What the monitor is set up with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MonitorConfig {
+    pub params: VehicleParams,
+    /// Sample rate, Hz.
+    pub sample_rate_hz: f64,
+    /// Observer settings; its mounting, rate and noise bandwidth are set by
+    /// [`MonitorDesign::new`] from the fields below.
+    pub observer: ObserverConfig,
+    /// Accelerometer ahead of bogie 1's centre, m (default: above the
+    /// leading wheelset).
+    pub mount_x_m: Option<f64>,
+    /// Accelerometer below bogie 1's centre, m.
+    pub mount_h_m: f64,
+    pub track: TrackConfig,
+    pub health: SensorHealthConfig,
+    pub suspension: SuspensionConfig,
+    /// Comfort reporting interval, s (EN 12299's 5 s).
+    pub comfort_interval_s: f64,
+    /// Below this speed the observers stop (and restart above it), m/s.
+    pub min_speed_m_s: f32,
+}
+
+impl MonitorConfig {
+    /// Defaults for `params` sampled at `sample_rate_hz`.
+    pub fn new(params: VehicleParams, sample_rate_hz: f64) -> Self {
+        let mut health = SensorHealthConfig::DEFAULT;
+        health.sample_period_s = (1.0 / sample_rate_hz) as f32;
+        Self {
+            params,
+            sample_rate_hz,
+            observer: ObserverConfig::DEFAULT,
+            mount_x_m: None,
+            mount_h_m: 0.0,
+            track: TrackConfig::default(),
+            health,
+            suspension: SuspensionConfig::DEFAULT,
+            comfort_interval_s: 5.0,
+            min_speed_m_s: 2.0,
+        }
+    }
+}
+
+/// Why a monitor could not be set up.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ConfigError {
+    SampleRate,
+    Param(ParamError),
+    Model(ModelError),
+    Observer(DesignError),
+    Track(track::TrackConfigError),
+    Health(sensor_health::ConfigError),
+    Comfort(ComfortError),
+    /// Bogie 2 is further behind wheelset 1 than the delay line holds.
+    VehicleTooLong,
+    ComfortInterval,
+    MinSpeed,
+}
+
+impl core::fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::SampleRate => f.write_str("sample rate must be in [100 Hz, 10 kHz]"),
+            Self::Param(e) => e.fmt(f),
+            Self::Model(e) => e.fmt(f),
+            Self::Observer(e) => e.fmt(f),
+            Self::Track(e) => write!(f, "track: {e:?}"),
+            Self::Health(e) => write!(f, "sensor health: {e:?}"),
+            Self::Comfort(e) => write!(f, "comfort: {e:?}"),
+            Self::VehicleTooLong => f.write_str("bogie 2 is too far behind wheelset 1"),
+            Self::ComfortInterval => f.write_str("comfort interval must be in [1 s, 600 s]"),
+            Self::MinSpeed => f.write_str("minimum speed must be in (0, 10 m/s]"),
+        }
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+/// Everything computed from a [`MonitorConfig`] before the first sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MonitorDesign {
+    pub config: MonitorConfig,
+    /// Samples per observer step.
+    pub decimation: u32,
+    /// Observer rate, Hz.
+    pub observer_rate_hz: f64,
+    /// The bank, healthy first (see [`suspension::hypothesis`]).
+    pub bank: [FilterDesign; HYPOTHESES],
+    pub floor: FloorRows,
+    /// Wheelsets 3 and 4 behind wheelset 1, m.
+    pub rear_lags_m: [f32; observer::LAGS],
+    /// Floor positions ahead of the carbody centre, m.
+    pub floor_x_m: [f32; FLOOR_POINTS],
+}
+
+impl MonitorDesign {
+    /// Designs the monitor (f64; heavy).
+    pub fn new(config: &MonitorConfig) -> Result<Self, ConfigError> {
+        let fs = config.sample_rate_hz;
+        if !(100.0..=10_000.0).contains(&fs) {
+            return Err(ConfigError::SampleRate);
+        }
+        if !(1.0..=600.0).contains(&config.comfort_interval_s) {
+            return Err(ConfigError::ComfortInterval);
+        }
+        if !(config.min_speed_m_s > 0.0 && config.min_speed_m_s <= 10.0) {
+            return Err(ConfigError::MinSpeed);
+        }
+        config.health.validate().map_err(ConfigError::Health)?;
+        TrackQuality::new(&config.track).map_err(ConfigError::Track)?;
+        let m = model::vertical6(&config.params).map_err(ConfigError::Param)?;
+        let half_wheelbase = config
+            .params
+            .require(Param::BogieHalfWheelbase)
+            .map_err(ConfigError::Param)?;
+        let decimation = libm::round(fs / OBSERVER_RATE_HZ).max(1.0) as u32;
+        let rate = fs / f64::from(decimation);
+        let mut oc = config.observer;
+        oc.mount_x_m = config.mount_x_m.unwrap_or(half_wheelbase);
+        oc.mount_h_m = config.mount_h_m;
+        oc.rate_hz = rate;
+        oc.noise_bandwidth_hz = 0.5 * rate;
+        let bank = suspension::design_bank(&m, &oc).map_err(ConfigError::Observer)?;
+        let floor = observer::floor_rows(&m).map_err(ConfigError::Observer)?;
+        let rear_lags_m = [
+            (m.wheel_x[0] - m.wheel_x[1]) as f32,
+            (m.wheel_x[0] - m.wheel_x[2]) as f32,
+            (m.wheel_x[0] - m.wheel_x[3]) as f32,
+        ];
+        if !RearInputs::fits(rear_lags_m) {
+            return Err(ConfigError::VehicleTooLong);
+        }
+        let bogie_x = 0.5 * (m.wheel_x[0] + m.wheel_x[1]);
+        WeightingFilter::new(Weighting::Wb, rate).map_err(ConfigError::Comfort)?;
+        let mut config = *config;
+        config.observer = oc;
+        Ok(Self {
+            config,
+            decimation,
+            observer_rate_hz: rate,
+            bank,
+            floor,
+            rear_lags_m,
+            floor_x_m: [bogie_x as f32, 0.0, -bogie_x as f32],
+        })
+    }
+}
+
+/// The monitor's latest model-based estimate (one per observer step).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Estimate {
+    /// Centre of the block, s.
+    pub time_s: f64,
+    /// Distance run at that time, m.
+    pub distance_m: f64,
+    pub speed_m_s: f32,
+    /// Estimated rail height under wheelset 1, m (unfiltered).
+    pub rail_m: f32,
+    /// Estimated carbody floor vertical acceleration (front, centre, rear), m/s².
+    pub floor_m_s2: [f32; FLOOR_POINTS],
+    /// The healthy observer's innovation, when the block was measured.
+    pub innovation: Option<Update>,
+    /// The estimate is past its settling time.
+    pub settled: bool,
+}
+
+/// Robustness counters (saturating).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub samples: u32,
+    pub observer_steps: u32,
+    /// Observer steps without a usable measurement (prediction only).
+    pub predicted_only: u32,
+    pub resets: u32,
+    pub events_dropped: u32,
+    /// Samples inserted as missing to bridge time gaps.
+    pub filled: u32,
+}
+
+/// What one [`Monitor::push`] did.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct PushOutput {
+    /// An observer step ran: [`Monitor::estimate`] is new.
+    pub estimated: bool,
+    /// Events now queued.
+    pub pending_events: usize,
+}
+
+struct FloorComfort {
+    wb: WeightingFilter,
+    wk: WeightingFilter,
+    sum_wb2: f64,
+    sum_wk2: f64,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Block {
+    count: u32,
+    usable: u32,
+    sum: [f32; MEASUREMENTS],
+    speed_sum: f32,
+    first_time_s: f64,
+    first_distance_m: f64,
+}
+
+/// The monitor. Fixed size, no allocation; `push` has a bounded cost (one
+/// bank step of 13 observers at most every [`MonitorDesign::decimation`]
+/// samples, apart from gap bridging, bounded by [`MAX_FILL_SAMPLES`]).
+pub struct Monitor<'d> {
+    design: &'d MonitorDesign,
+    health: SensorHealth,
+    filters: [Filter; HYPOTHESES],
+    rear: RearInputs,
+    track: TrackQuality,
+    /// Monitor distance at the track analysis' first sample.
+    track_origin_m: Option<f64>,
+    comfort: [FloorComfort; FLOOR_POINTS],
+    comfort_samples: u32,
+    comfort_start_s: f64,
+    suspension: SuspensionHealth,
+    events: heapless::Deque<Event, EVENT_CAPACITY>,
+    block: Block,
+    last_time_s: Option<f64>,
+    distance_m: f64,
+    /// Estimates before this time are not settled.
+    settle_until_s: f64,
+    nis_mean: f32,
+    running: bool,
+    /// The bias states still wait for their start: the mean of the
+    /// measurements over the first [`BIAS_WARMUP_S`] (sum, count).
+    bias_unset: bool,
+    bias_sum: [f64; MEASUREMENTS],
+    bias_count: u32,
+    estimate: Estimate,
+    counters: Counters,
+}
+
+impl<'d> Monitor<'d> {
+    /// A monitor running `design`, at rest; queues a `filter_reset`
+    /// (`startup`) event.
+    pub fn new(design: &'d MonitorDesign) -> Result<Self, ConfigError> {
+        let c = &design.config;
+        let rate = design.observer_rate_hz;
+        let comfort = || -> Result<FloorComfort, ConfigError> {
+            Ok(FloorComfort {
+                wb: WeightingFilter::new(Weighting::Wb, rate).map_err(ConfigError::Comfort)?,
+                wk: WeightingFilter::new(Weighting::Wk, rate).map_err(ConfigError::Comfort)?,
+                sum_wb2: 0.0,
+                sum_wk2: 0.0,
+            })
+        };
+        let v0 = observer::SPEED_GRID_M_S[0];
+        let mut m = Self {
+            design,
+            health: SensorHealth::new(&c.health).map_err(ConfigError::Health)?,
+            filters: core::array::from_fn(|h| Filter::new(&design.bank[h], v0)),
+            rear: RearInputs::new(design.rear_lags_m),
+            track: TrackQuality::new(&c.track).map_err(ConfigError::Track)?,
+            track_origin_m: None,
+            comfort: [comfort()?, comfort()?, comfort()?],
+            comfort_samples: 0,
+            comfort_start_s: 0.0,
+            suspension: SuspensionHealth::new(&c.suspension),
+            events: heapless::Deque::new(),
+            block: Block::default(),
+            last_time_s: None,
+            distance_m: 0.0,
+            settle_until_s: RESETTLE_S,
+            nis_mean: 2.0,
+            running: false,
+            bias_unset: true,
+            bias_sum: [0.0; MEASUREMENTS],
+            bias_count: 0,
+            estimate: Estimate::default(),
+            counters: Counters::default(),
+        };
+        m.emit(
+            0.0,
+            0.0,
+            EventKind::FilterReset {
+                reason: ResetReason::Startup,
+            },
+        );
+        Ok(m)
+    }
+
+    pub fn design(&self) -> &MonitorDesign {
+        self.design
+    }
+
+    /// The next queued event, oldest first.
+    pub fn pop_event(&mut self) -> Option<Event> {
+        self.events.pop_front()
+    }
+
+    /// The latest estimate.
+    pub fn estimate(&self) -> &Estimate {
+        &self.estimate
+    }
+
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    /// Distance run since the first sample, m.
+    pub fn distance_m(&self) -> f64 {
+        self.distance_m
+    }
+
+    /// The healthy observer's corrected state (see [`observer`] for the layout).
+    pub fn state(&self) -> &[f32; STATES] {
+        self.filters[0].filtered()
+    }
+
+    /// The bank's log-likelihood sums (healthy first).
+    pub fn log_likelihoods(&self) -> &[f32; HYPOTHESES] {
+        self.suspension.log_likelihoods()
+    }
+
+    /// The sensor checks' state.
+    pub fn sensor_health(&self) -> &SensorHealth {
+        &self.health
+    }
+
+    fn emit(&mut self, time_s: f64, distance_m: f64, kind: EventKind) {
+        if self.events.is_full() {
+            self.events.pop_front();
+            self.counters.events_dropped = self.counters.events_dropped.saturating_add(1);
+        }
+        // Cannot fail: room was made above.
+        let _ = self.events.push_back(Event::new(time_s, distance_m, kind));
+    }
+
+    /// One sample. Never panics, never allocates.
+    pub fn push(&mut self, sample: &Sample) -> PushOutput {
+        let verdict = self.health.check(sample);
+        let (t, s) = (sample.time_s, self.distance_m);
+        for e in verdict.events.iter() {
+            if let HealthEvent::Onset(kind) = e {
+                self.emit(t, s, EventKind::SensorFault { kind });
+            }
+            // Any fault episode (onset or clear) makes the estimates resettle.
+            self.settle_until_s = self.settle_until_s.max(t + RESETTLE_S);
+        }
+        if !verdict.active.is_empty() {
+            self.settle_until_s = self.settle_until_s.max(t + RESETTLE_S);
+        }
+        self.counters.samples = self.counters.samples.saturating_add(1);
+        let speed_ok = sample.speed_m_s.is_finite()
+            && sample.speed_m_s >= 0.0
+            && !verdict.active.contains(SensorFaultKind::SpeedUnknown);
+        let period = 1.0 / self.design.config.sample_rate_hz;
+        let mut estimated = false;
+        match self.last_time_s {
+            Some(last) if t.is_finite() && t > last => {
+                let dt = t - last;
+                if speed_ok {
+                    self.distance_m += f64::from(sample.speed_m_s) * dt;
+                }
+                let missing = libm::round(dt / period) - 1.0;
+                if missing > f64::from(MAX_FILL_SAMPLES) {
+                    self.reset(t, ResetReason::SensorFault);
+                } else if missing >= 1.0 {
+                    for k in 0..missing as u32 {
+                        let tk = last + f64::from(k + 1) * period;
+                        estimated |= self.accumulate(tk, None, sample.speed_m_s);
+                        self.counters.filled = self.counters.filled.saturating_add(1);
+                    }
+                }
+            }
+            Some(_) => {
+                // Time did not advance (or is not finite): the sample is not used.
+                return self.output(false);
+            }
+            None => {}
+        }
+        if t.is_finite() {
+            self.last_time_s = Some(t);
+        }
+        let y = if verdict.usable && speed_ok {
+            let g = crate::GRAVITY as f32;
+            Some([sample.accel_m_s2[2] - g, sample.accel_m_s2[0]])
+        } else {
+            None
+        };
+        let speed = if speed_ok { sample.speed_m_s } else { f32::NAN };
+        estimated |= self.accumulate(t, y, speed);
+        self.output(estimated)
+    }
+
+    fn output(&self, estimated: bool) -> PushOutput {
+        PushOutput {
+            estimated,
+            pending_events: self.events.len(),
+        }
+    }
+
+    /// Adds one sample (or a missing one) to the block; runs an observer
+    /// step when the block is full. Returns whether a step ran.
+    fn accumulate(&mut self, t: f64, y: Option<[f32; MEASUREMENTS]>, speed: f32) -> bool {
+        let b = &mut self.block;
+        if b.count == 0 {
+            b.first_time_s = t;
+            b.first_distance_m = self.distance_m;
+        }
+        b.count += 1;
+        if let Some(y) = y {
+            if y.iter().all(|v| v.is_finite()) && speed.is_finite() {
+                b.usable += 1;
+                b.sum[0] += y[0];
+                b.sum[1] += y[1];
+                b.speed_sum += speed;
+            }
+        }
+        if b.count < self.design.decimation {
+            return false;
+        }
+        let block = core::mem::take(&mut self.block);
+        let n = block.count as f32;
+        let measured = block.usable == block.count;
+        let speed = if block.usable > 0 {
+            block.speed_sum / block.usable as f32
+        } else {
+            speed
+        };
+        let y = measured.then(|| [block.sum[0] / n, block.sum[1] / n]);
+        let tc = 0.5 * (block.first_time_s + t);
+        let sc = 0.5 * (block.first_distance_m + self.distance_m);
+        self.observer_step(tc, sc, y, speed)
+    }
+
+    fn reset(&mut self, t: f64, reason: ResetReason) {
+        for f in &mut self.filters {
+            f.reset();
+        }
+        self.rear.clear();
+        self.suspension.restart();
+        self.nis_mean = 2.0;
+        self.bias_unset = true;
+        self.bias_sum = [0.0; MEASUREMENTS];
+        self.bias_count = 0;
+        self.block = Block::default();
+        self.settle_until_s = self.settle_until_s.max(t + RESETTLE_S);
+        self.counters.resets = self.counters.resets.saturating_add(1);
+        let s = self.distance_m;
+        self.emit(t, s, EventKind::FilterReset { reason });
+    }
+
+    /// One observer step; whether it produced an estimate.
+    fn observer_step(
+        &mut self,
+        t: f64,
+        s: f64,
+        y: Option<[f32; MEASUREMENTS]>,
+        speed: f32,
+    ) -> bool {
+        self.counters.observer_steps = self.counters.observer_steps.saturating_add(1);
+        let c = &self.design.config;
+        // NaN (unknown) speed stops the observers too.
+        if speed.is_nan() || speed < c.min_speed_m_s {
+            if self.running {
+                self.running = false;
+                self.reset(t, ResetReason::SpeedRange);
+            }
+            return false;
+        }
+        self.running = true;
+        if y.is_none() {
+            self.counters.predicted_only = self.counters.predicted_only.saturating_add(1);
+        }
+        if self.bias_unset {
+            // A vehicle cannot accelerate vertically on average, nor stay
+            // pitched: the mean reading over a couple of seconds is the bias.
+            if let Some(y) = y {
+                self.bias_sum[0] += f64::from(y[0]);
+                self.bias_sum[1] += f64::from(y[1]);
+                self.bias_count += 1;
+            }
+            let needed = BIAS_WARMUP_S * self.design.observer_rate_hz;
+            if f64::from(self.bias_count) < needed {
+                return false;
+            }
+            let n = f64::from(self.bias_count);
+            let bias = [(self.bias_sum[0] / n) as f32, (self.bias_sum[1] / n) as f32];
+            for f in &mut self.filters {
+                f.reset();
+                f.start_bias(&bias);
+            }
+            self.bias_unset = false;
+        }
+        let known = self.rear.known(speed);
+        let mut updates: [Option<Update>; HYPOTHESES] = [None; HYPOTHESES];
+        for (h, (f, u)) in self.filters.iter_mut().zip(updates.iter_mut()).enumerate() {
+            let d = &self.design.bank[h];
+            f.schedule(d, speed);
+            *u = f.step(d, y.as_ref(), &known);
+            if h > 0 && !f.is_finite() {
+                f.reset();
+                *u = None;
+            }
+        }
+        let healthy = &self.filters[0];
+        let finite = healthy.is_finite() && updates[0].is_none_or(|u| u.nis.is_finite());
+        if !finite {
+            self.reset(t, ResetReason::NotFinite);
+            return false;
+        }
+        if let Some(u) = updates[0] {
+            // About one second of memory at the observer rate.
+            let a = (1.0 / self.design.observer_rate_hz) as f32;
+            self.nis_mean += a * (u.nis.min(1e6) - self.nis_mean);
+            if self.nis_mean > DIVERGED_NIS {
+                self.reset(t, ResetReason::Diverged);
+                return false;
+            }
+        }
+        let x: [f32; STATES] = *self.filters[0].filtered();
+        let rail = x[W1];
+        self.rear.push(s, rail, x[W1_RATE], speed);
+        let floor = observer::floor_accelerations(&self.design.floor, &x, &known);
+        let settled = t >= self.settle_until_s;
+        let ds = (s - self.estimate.distance_m).max(0.0) as f32;
+        self.estimate = Estimate {
+            time_s: t,
+            distance_m: s,
+            speed_m_s: speed,
+            rail_m: rail,
+            floor_m_s2: floor,
+            innovation: updates[0],
+            settled,
+        };
+        self.track_step(t, s, speed, rail);
+        self.comfort_step(t, s, &floor, settled);
+        if settled {
+            if let Some(f) = self.suspension.update(&updates, ds) {
+                self.emit(
+                    t,
+                    s,
+                    EventKind::SuspensionFault {
+                        element: f.element,
+                        fraction: f.fraction,
+                    },
+                );
+            }
+        }
+        true
+    }
+
+    fn track_step(&mut self, t: f64, s: f64, speed: f32, rail: f32) {
+        // Section and alert positions are the track analysis' own, shifted to the monitor's distance.
+        let origin = *self.track_origin_m.get_or_insert(s);
+        self.track.push(t, speed, rail);
+        while let Some(e) = self.track.pop_event() {
+            let kind = match e {
+                TrackEvent::Section(st) => EventKind::Section {
+                    start_m: origin + st.start_m,
+                    length_m: st.length_m as f32,
+                    std_m: st.std_m,
+                    peak_m: st.peak_m,
+                },
+                TrackEvent::Alert(a) => EventKind::TrackAlert {
+                    peak_m: a.peak_m,
+                    limit_m: a.limit_m,
+                },
+            };
+            let at = match e {
+                TrackEvent::Section(st) => origin + st.start_m + st.length_m,
+                TrackEvent::Alert(a) => origin + a.at_m,
+            };
+            self.emit(t, at, kind);
+        }
+    }
+
+    fn comfort_step(&mut self, t: f64, s: f64, floor: &[f32; FLOOR_POINTS], settled: bool) {
+        let mut weighted = [(0.0f32, 0.0f32); FLOOR_POINTS];
+        for (w, (c, &a)) in weighted.iter_mut().zip(self.comfort.iter_mut().zip(floor)) {
+            *w = (c.wb.process(a), c.wk.process(a));
+        }
+        let warm = self
+            .comfort
+            .iter()
+            .all(|c| c.wb.is_settled() && c.wk.is_settled());
+        if !(settled && warm) {
+            // Restart the interval: nothing unsettled enters a figure.
+            for c in &mut self.comfort {
+                c.sum_wb2 = 0.0;
+                c.sum_wk2 = 0.0;
+            }
+            self.comfort_samples = 0;
+            return;
+        }
+        if self.comfort_samples == 0 {
+            self.comfort_start_s = t;
+        }
+        for (c, &(wb, wk)) in self.comfort.iter_mut().zip(&weighted) {
+            c.sum_wb2 += f64::from(wb * wb);
+            c.sum_wk2 += f64::from(wk * wk);
+        }
+        self.comfort_samples += 1;
+        let interval = self.design.config.comfort_interval_s * self.design.observer_rate_hz;
+        if f64::from(self.comfort_samples) + 0.5 < interval {
+            return;
+        }
+        let n = f64::from(self.comfort_samples);
+        const POINTS: [FloorPoint; FLOOR_POINTS] =
+            [FloorPoint::Front, FloorPoint::Centre, FloorPoint::Rear];
+        for p in 0..FLOOR_POINTS {
+            let c = &mut self.comfort[p];
+            let wb = libm::sqrt(c.sum_wb2 / n) as f32;
+            let wk = libm::sqrt(c.sum_wk2 / n) as f32;
+            c.sum_wb2 = 0.0;
+            c.sum_wk2 = 0.0;
+            self.emit(
+                t,
+                s,
+                EventKind::Comfort {
+                    point: POINTS[p],
+                    wb_rms_m_s2: wb,
+                    wk_rms_m_s2: wk,
+                    n_mv: None,
+                    // EN 12299 §5: C_Cz = 2 · a_wb,rms over 5 s.
+                    cc_z: 2.0 * wb,
+                },
+            );
+        }
+        self.comfort_samples = 0;
+    }
+}

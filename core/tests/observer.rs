@@ -1,0 +1,288 @@
+//! The on-board observer and its bank: design checks against independent
+//! results.
+// Matrix assembly reads best with the indices of the equations.
+#![allow(clippy::needless_range_loop)]
+
+use railmon_core::model::{vertical10, vertical6};
+use railmon_core::monitor::{MonitorConfig, MonitorDesign};
+use railmon_core::presets::AALRT;
+
+#[test]
+fn monitor_design_for_aalrt_is_stable_at_every_speed() {
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let d = MonitorDesign::new(&cfg).expect("design");
+    assert_eq!(d.decimation, 4);
+    for (h, f) in d.bank.iter().enumerate() {
+        assert!(
+            f.spectral_radius < 1.0,
+            "hypothesis {h}: {}",
+            f.spectral_radius
+        );
+    }
+}
+
+#[test]
+fn vertical6_is_vertical10_with_rigid_contact() {
+    let m6 = vertical6(&AALRT.params).unwrap();
+    let m10 = vertical10(&AALRT.params).unwrap();
+    let (k6, k10) = (m6.stiffness(), m10.stiffness());
+    let (c6, c10) = (m6.damping(), m10.damping());
+    let kw6 = m6.input_stiffness();
+    let cw6 = m6.input_damping();
+    for i in 0..6 {
+        assert_eq!(m6.coords[i], m10.coords[i]);
+        assert_eq!(m6.mass[i][i], m10.mass[i][i]);
+        for j in 0..6 {
+            assert_eq!(k6[i][j], k10[i][j], "K[{i}][{j}]");
+            assert_eq!(c6[i][j], c10[i][j], "C[{i}][{j}]");
+        }
+        // Wheelset j's bounce coordinate becomes the rail height w_j.
+        for j in 0..4 {
+            assert_eq!(kw6[i][j], -k10[i][6 + j], "Kw[{i}][{j}]");
+            assert_eq!(cw6[i][j], -c10[i][6 + j], "Cw[{i}][{j}]");
+        }
+    }
+}
+
+mod closed_loop {
+    use railmon_core::model::vertical6;
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign};
+    use railmon_core::params::Param;
+    use railmon_core::presets::AALRT;
+    use railmon_core::sample::{Sample, Validity};
+    use railmon_core::statespace::state_space;
+
+    /// The vertical6 model itself on a sinusoidal rail, read by an exact
+    /// sensor above wheelset 1: (time, estimate, truth) per observer step.
+    pub fn sine_run(
+        wavelength: f64,
+        amp: f64,
+        kmh: f64,
+        seconds: f64,
+        tweak: impl Fn(&mut MonitorConfig),
+    ) -> Vec<(f64, f64, f64)> {
+        let m = vertical6(&AALRT.params).unwrap();
+        let ss = state_space::<6, 4, 12, 8>(&m).unwrap();
+        let fs = 1000.0;
+        let d = ss.discretise(1.0 / fs).unwrap();
+        let mut cfg = MonitorConfig::new(AALRT.params, fs);
+        tweak(&mut cfg);
+        let design = MonitorDesign::new(&cfg).unwrap();
+        let mut mon = Monitor::new(&design).unwrap();
+        let v = kmh / 3.6;
+        let b = AALRT.params.get(Param::BogieHalfWheelbase).unwrap();
+        let k = 2.0 * std::f64::consts::PI / wavelength;
+        let rail = |s: f64| (amp * (k * s).sin(), amp * k * (k * s).cos());
+        let mut x = [0.0; 12];
+        let mut out = Vec::new();
+        let n = (seconds * fs) as usize;
+        for i in 0..n {
+            let t = i as f64 / fs;
+            let s = v * t;
+            let mut u = [0.0; 8];
+            for w in 0..4 {
+                let (h, slope) = rail(s - (m.wheel_x[0] - m.wheel_x[w]));
+                u[w] = h;
+                u[4 + w] = slope * v;
+            }
+            let dx = ss.derivative(&x, &u);
+            let (zb, pb) = (2, 3);
+            let az = dx[6 + zb] + b * dx[6 + pb];
+            let ax = railmon_core::GRAVITY * x[pb];
+            // A lateral axis that is not constant (a stuck axis is a fault).
+            let noise = 1e-4 * ((i * 7919 % 1000) as f64 / 1000.0 - 0.5);
+            let sample = Sample {
+                time_s: t,
+                accel_m_s2: [ax as f32, noise as f32, (az + railmon_core::GRAVITY) as f32],
+                speed_m_s: v as f32,
+                validity: Validity::OK,
+            };
+            if mon.push(&sample).estimated {
+                let e = mon.estimate();
+                out.push((e.time_s, f64::from(e.rail_m), rail(e.distance_m).0));
+                if i % 2000 == 3 && i > 15000 {}
+            }
+            while mon.pop_event().is_some() {}
+            x = d.step(&x, &u);
+        }
+        out
+    }
+}
+
+/// Least-squares gain and correlation of the estimate against the truth over
+/// the second half of a run, both less their moving mean over `window`
+/// samples (one wavelength: the sine's own mean is zero over it, while the
+/// estimate's unobservable long-wave drift goes).
+fn gain_and_correlation(run: &[(f64, f64, f64)], window: usize) -> (f64, f64) {
+    let detrended: Vec<(f64, f64, f64)> = (window..run.len() - window)
+        .map(|i| {
+            let w = &run[i - window / 2..i - window / 2 + window];
+            let me = w.iter().map(|p| p.1).sum::<f64>() / window as f64;
+            let mt = w.iter().map(|p| p.2).sum::<f64>() / window as f64;
+            (run[i].0, run[i].1 - me, run[i].2 - mt)
+        })
+        .collect();
+    let tail = &detrended[detrended.len() / 2..];
+    let n = tail.len() as f64;
+    let (me, mt) = (
+        tail.iter().map(|p| p.1).sum::<f64>() / n,
+        tail.iter().map(|p| p.2).sum::<f64>() / n,
+    );
+    let (mut et, mut tt, mut ee) = (0.0, 0.0, 0.0);
+    for p in tail {
+        et += (p.1 - me) * (p.2 - mt);
+        tt += (p.2 - mt) * (p.2 - mt);
+        ee += (p.1 - me) * (p.1 - me);
+    }
+    (et / tt, et / (tt * ee).sqrt())
+}
+
+#[test]
+fn observer_recovers_a_sinusoidal_rail_from_its_own_model() {
+    for (wavelength, kmh) in [(12.0, 40.0), (20.0, 20.0), (5.0, 70.0)] {
+        let run = closed_loop::sine_run(wavelength, 0.003, kmh, 30.0, |_| {});
+        let period_steps = (wavelength / (kmh / 3.6) * 250.0).round() as usize;
+        let (gain, corr) = gain_and_correlation(&run, period_steps);
+        eprintln!("λ {wavelength} m at {kmh} km/h: gain {gain:.3}, correlation {corr:.4}");
+        // Measured: 1.08/0.998, 1.22/1.000, and the 5 m case below. The raw
+        // estimate (before the D1 band-pass) overshoots on long waves at low
+        // speed; the D1 figures come from `scripts/evaluate_monitor.py`.
+        assert!((0.85..1.3).contains(&gain), "gain {gain}");
+        assert!(corr > 0.99, "correlation {corr}");
+    }
+}
+
+#[test]
+fn runtime_filter_matches_the_reference_kalman_filter() {
+    use railmon_core::kalman::KalmanDesign;
+    use railmon_core::observer::*;
+    let cfg = railmon_core::monitor::MonitorConfig::new(AALRT.params, 1000.0);
+    let d = railmon_core::monitor::MonitorDesign::new(&cfg).unwrap();
+    let oc = d.config.observer;
+    let fd = &d.bank[0];
+    let vb = &fd.vehicle;
+    let p = 3;
+    let v = SPEED_GRID_M_S[p] as f64;
+    let dt = 1.0 / d.observer_rate_hz;
+    // Assemble the augmented model again from the runtime blocks.
+    let mut a = [[0.0f64; STATES]; STATES];
+    let mut c = [[0.0f64; STATES]; 2];
+    for i in 0..12 {
+        for j in 0..12 {
+            a[i][j] = vb.phi[i][j] as f64;
+        }
+        a[i][W1] = vb.gamma[i][0] as f64;
+        a[i][W1_RATE] = (vb.gamma[i][4] + vb.gamma_rate[i][0]) as f64;
+        a[i][W1_ACC] = vb.gamma_rate[i][4] as f64;
+    }
+    let sh = fd.gains[p].shaping;
+    for r in 0..TRACK_ORDER {
+        for s in 0..TRACK_ORDER {
+            a[W1 + r][W1 + s] = sh[r][s] as f64;
+        }
+    }
+    a[BIAS_Z][BIAS_Z] = 1.0;
+    a[BIAS_X][BIAS_X] = 1.0;
+    for m in 0..2 {
+        for j in 0..12 {
+            c[m][j] = vb.c_v[m][j] as f64;
+        }
+        c[m][W1] = vb.c_u[m][0] as f64;
+        c[m][W1_RATE] = vb.c_u[m][4] as f64;
+    }
+    c[0][BIAS_Z] = 1.0;
+    c[1][BIAS_X] = 1.0;
+    let mut q = [[0.0f64; STATES]; STATES];
+    let qt = std::f64::consts::PI * oc.track_level * oc.omega_s * oc.omega_s * v.powi(5);
+    let blk = [
+        [dt.powi(5) / 20.0, dt.powi(4) / 8.0, dt.powi(3) / 6.0],
+        [dt.powi(4) / 8.0, dt.powi(3) / 3.0, dt.powi(2) / 2.0],
+        [dt.powi(3) / 6.0, dt.powi(2) / 2.0, dt],
+    ];
+    for r in 0..3 {
+        for s in 0..3 {
+            q[W1 + r][W1 + s] = qt * blk[r][s];
+        }
+    }
+    q[BIAS_Z][BIAS_Z] = oc.bias_walk * oc.bias_walk * dt;
+    q[BIAS_X][BIAS_X] = q[BIAS_Z][BIAS_Z];
+    let s2 = oc.noise_density.powi(2) * oc.noise_bandwidth_hz + oc.model_error_m_s2.powi(2);
+    let r = [[s2, 0.0], [0.0, s2]];
+    let kd =
+        KalmanDesign::<STATES, 2, 1>::new(&a, &[[0.0]; STATES], &c, &[[0.0]; 2], &q, &r).unwrap();
+    // Same gains (the design's f32 rounding of a few-digit matrix aside)...
+    let scale = kd
+        .solution
+        .k
+        .iter()
+        .flatten()
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..STATES {
+        for m in 0..2 {
+            let diff = (kd.solution.k[i][m] - fd.gains[p].k[i][m] as f64).abs();
+            assert!(
+                diff <= 1e-4 * scale,
+                "K[{i}][{m}] {} vs {}",
+                kd.solution.k[i][m],
+                fd.gains[p].k[i][m]
+            );
+        }
+    }
+    // ...and the same estimates on the same measurements.
+    let mut kf = kd.filter();
+    let mut f = Filter::new(fd, v as f32);
+    let mut worst = 0.0f32;
+    for k in 0..3000 {
+        let t = k as f32 * 0.004;
+        let y = [
+            0.3 * (7.0 * t).sin() + 0.05 * (31.0 * t).cos(),
+            0.01 * (3.0 * t).sin(),
+        ];
+        kf.update(&y, &[0.0]);
+        f.step(fd, Some(&y), &[0.0; KNOWN]);
+        let (a, b) = (kf.state()[W1], f.filtered()[W1]);
+        worst = worst.max((a - b).abs());
+    }
+    assert!(worst < 1e-5, "largest difference in w1 {worst} m");
+}
+
+#[test]
+fn fraction_interpolation_finds_a_parabola_vertex() {
+    use railmon_core::suspension::{interpolate_fraction, BROKEN_FRACTION};
+    // L(f) = −(f − f0)² sampled at 1, 0.5 and the broken fraction.
+    for f0 in [0.2f32, 0.35, 0.6, 0.9] {
+        let l = |f: f32| -(f - f0) * (f - f0);
+        let got = interpolate_fraction(l(1.0), l(0.5), l(BROKEN_FRACTION));
+        assert!((got - f0).abs() < 1e-5, "{f0}: {got}");
+    }
+    // Outside [0, 1] the vertex is clamped; a rising likelihood towards the
+    // broken end reads as broken.
+    let l = |f: f32| -(f + 0.5) * (f + 0.5);
+    assert_eq!(
+        interpolate_fraction(l(1.0), l(0.5), l(BROKEN_FRACTION)),
+        0.0
+    );
+}
+
+#[test]
+fn rear_inputs_return_what_was_written_lag_metres_back() {
+    use railmon_core::observer::RearInputs;
+    let mut r = RearInputs::new([2.5, 12.6, 15.1]);
+    let v = 10.0f32;
+    // A ramp w = 0.001 s: the delayed height is the ramp lag metres back.
+    for k in 0..4000 {
+        let s = k as f64 * 0.011;
+        r.push(s, 0.001 * s as f32, 0.001 * v, v);
+    }
+    let s_now = 3999.0 * 0.011;
+    let known = r.known(v);
+    for (i, lag) in [2.5f64, 12.6, 15.1].iter().enumerate() {
+        let want = 0.001 * (s_now - lag);
+        assert!(
+            (f64::from(known[2 * i]) - want).abs() < 1e-6,
+            "lag {lag}: {} vs {want}",
+            known[2 * i]
+        );
+        assert!((known[2 * i + 1] - 0.001 * v).abs() < 1e-6);
+    }
+}
