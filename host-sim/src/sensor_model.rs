@@ -402,3 +402,58 @@ pub fn samples(
     }
     Ok(out)
 }
+
+/// The sensor one sample at a time, for runs too long to record: the same
+/// noise, bias, quantisation and clipping as [`samples`], fed the specific
+/// force at each sample instant.
+pub struct SensorStream {
+    model: SensorModel,
+    noise: Gaussian,
+}
+
+impl SensorStream {
+    /// Noise reproducible from `seed`.
+    pub fn new(model: SensorModel, seed: u64) -> Self {
+        Self {
+            model,
+            noise: Gaussian::new(seed),
+        }
+    }
+
+    /// The reading for specific force `f` (m/s², board axes) and whether an
+    /// axis clipped.
+    pub fn read(&mut self, f: [f64; 3]) -> ([f32; 3], bool) {
+        match &self.model {
+            // Exact, but the lateral axis, which side-view plants leave at
+            // exactly 0, carries the ADXL355's white noise: a real axis is
+            // never constant, and the monitor rightly flags one that is.
+            SensorModel::Ideal => {
+                let sigma = ADXL355_NOISE_DENSITY_UG
+                    * 1e-6
+                    * GRAVITY
+                    * (ADXL355_DEFAULT_ODR_HZ / 4.0).sqrt();
+                let y = f[1] + sigma * self.noise.next();
+                ([f[0] as f32, y as f32, f[2] as f32], false)
+            }
+            SensorModel::Adxl355(part) => {
+                let sigma = part.noise_rms_m_s2();
+                let mut saturated = false;
+                let accel = core::array::from_fn(|axis| {
+                    let (a, clipped) =
+                        part.quantise(f[axis] + part.bias_m_s2[axis] + sigma * self.noise.next());
+                    saturated |= clipped;
+                    a as f32
+                });
+                (accel, saturated)
+            }
+        }
+    }
+
+    /// Full scale of the part, m/s² (infinite for the ideal sensor).
+    pub fn full_scale_m_s2(&self) -> f64 {
+        match &self.model {
+            SensorModel::Ideal => f64::INFINITY,
+            SensorModel::Adxl355(p) => p.full_scale_m_s2(),
+        }
+    }
+}

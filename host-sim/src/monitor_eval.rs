@@ -1,0 +1,304 @@
+//! Scores a closed-loop run (`monitor_run`) against its truth: the figures
+//! issue 5 judges the monitor by.
+//!
+//! - Track: the estimated and the true rail under wheelset 1 go through two
+//!   identical core [`TrackQuality`] analyses fed the same times and speeds,
+//!   so their D1 (3–25 m) samples fall on the same distance grid with the
+//!   same causal filter; correlation and r.m.s. error are over the settled
+//!   part (after [`TRACK_WARMUP_M`], outside injected sensor faults and the
+//!   5 s after them), and each 100 m section's peak is compared.
+//! - Comfort: each `comfort` event's Wb and Wk r.m.s. against the true floor
+//!   acceleration, weighted by the same core filters at the sample rate, over
+//!   the same interval; the overall figure is the r.m.s. over all intervals.
+//! - Suspension: the first `suspension_fault` event (element, fraction,
+//!   distance).
+//! - Sensor faults: for each injected fault, the delay to the first matching
+//!   `sensor_fault` event, and the D1 error ratio in the 5 s..25 s after it.
+
+use crate::monitor_run::{InjectedFault, Point, RunOutput};
+use railmon_core::event::{EventKind, FloorPoint};
+use railmon_core::track::{TrackConfig, TrackEvent, TrackQuality};
+use serde::Serialize;
+
+/// Distance excluded at the start of a run from the track figures, m.
+pub const TRACK_WARMUP_M: f64 = 50.0;
+/// Time after an injected fault excluded from the main track figures, s.
+pub const RECOVERY_S: f64 = 5.0;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct TrackScore {
+    /// D1 samples compared.
+    pub samples: usize,
+    pub correlation: f64,
+    /// r.m.s. of (estimate − truth) over the truth's D1 r.m.s.
+    pub rms_error_ratio: f64,
+    pub true_rms_m: f64,
+    pub estimated_rms_m: f64,
+    /// Largest |peak error| over complete 100 m sections, m.
+    pub section_peak_error_max_m: Option<f64>,
+    pub sections_100m: usize,
+    /// Grid position, estimated D1 and true D1, for plots.
+    #[serde(skip)]
+    pub series: Vec<(f64, f64, f64)>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ComfortScore {
+    pub point: &'static str,
+    pub intervals: usize,
+    pub true_wb_rms_m_s2: f64,
+    pub estimated_wb_rms_m_s2: f64,
+    /// estimated / true − 1.
+    pub wb_error: f64,
+    pub true_wk_rms_m_s2: f64,
+    pub estimated_wk_rms_m_s2: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ComfortRow {
+    pub time_s: f64,
+    pub point: &'static str,
+    pub true_wb: f64,
+    pub estimated_wb: f64,
+    pub true_wk: f64,
+    pub estimated_wk: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SuspensionScore {
+    pub element: String,
+    pub fraction: f32,
+    pub time_s: f64,
+    pub distance_m: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct SensorFaultScore {
+    pub kind: &'static str,
+    pub start_s: f64,
+    pub duration_s: f64,
+    /// Delay to the first matching `sensor_fault` event, s.
+    pub detected_after_s: Option<f64>,
+    pub reported_as: Option<&'static str>,
+    /// D1 r.m.s. error ratio from 5 s to 25 s after the fault ended.
+    pub track_error_ratio_after: Option<f64>,
+}
+
+fn in_fault_window(t: f64, faults: &[InjectedFault]) -> bool {
+    faults
+        .iter()
+        .any(|f| t >= f.start_s && t < f.start_s + f.duration_s + RECOVERY_S)
+}
+
+struct D1Pair {
+    grid_m: f64,
+    time_s: f64,
+    est: f64,
+    truth: f64,
+}
+
+fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f32)>) {
+    let (Ok(mut est), Ok(mut tru)) = (TrackQuality::new(config), TrackQuality::new(config)) else {
+        return (Vec::new(), Vec::new());
+    };
+    let mut pairs = Vec::new();
+    let mut peaks = Vec::new();
+    let mut e_buf = Vec::new();
+    let mut t_buf = Vec::new();
+    for p in points {
+        e_buf.clear();
+        t_buf.clear();
+        est.push_with(p.time_s, p.speed_m_s, p.rail_est_m, |d| e_buf.push(*d));
+        tru.push_with(p.time_s, p.speed_m_s, p.rail_true_m as f32, |d| {
+            t_buf.push(*d)
+        });
+        for (e, t) in e_buf.iter().zip(&t_buf) {
+            pairs.push(D1Pair {
+                grid_m: e.grid_m,
+                time_s: p.time_s,
+                est: f64::from(e.d1_m),
+                truth: f64::from(t.d1_m),
+            });
+        }
+        let sections = |q: &mut TrackQuality| {
+            let mut v = Vec::new();
+            while let Some(ev) = q.pop_event() {
+                if let TrackEvent::Section(s) = ev {
+                    if (s.length_m - 100.0).abs() < 1e-9 {
+                        v.push(s.peak_m);
+                    }
+                }
+            }
+            v
+        };
+        for (a, b) in sections(&mut est).into_iter().zip(sections(&mut tru)) {
+            peaks.push((a, b));
+        }
+    }
+    (pairs, peaks)
+}
+
+fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let (mut sab, mut saa, mut sbb) = (0.0, 0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        sab += (x - ma) * (y - mb);
+        saa += (x - ma) * (x - ma);
+        sbb += (y - mb) * (y - mb);
+    }
+    sab / (saa * sbb).sqrt()
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (mut s, mut n) = (0.0, 0usize);
+    for x in v {
+        s += x * x;
+        n += 1;
+    }
+    if n == 0 {
+        f64::NAN
+    } else {
+        (s / n as f64).sqrt()
+    }
+}
+
+/// The track figures.
+pub fn track_score(run: &RunOutput, config: &TrackConfig, faults: &[InjectedFault]) -> TrackScore {
+    let (pairs, peaks) = d1_pairs(&run.points, config);
+    let kept: Vec<&D1Pair> = pairs
+        .iter()
+        .filter(|p| p.grid_m >= TRACK_WARMUP_M && !in_fault_window(p.time_s, faults))
+        .collect();
+    let est: Vec<f64> = kept.iter().map(|p| p.est).collect();
+    let tru: Vec<f64> = kept.iter().map(|p| p.truth).collect();
+    let true_rms = rms(tru.iter().copied());
+    let err = rms(kept.iter().map(|p| p.est - p.truth));
+    // The first 100 m section holds the warm-up: compare from the second on.
+    let section_errors: Vec<f64> = peaks
+        .iter()
+        .skip(1)
+        .map(|(a, b)| f64::from(a - b).abs())
+        .collect();
+    TrackScore {
+        samples: kept.len(),
+        correlation: if kept.len() > 2 {
+            correlation(&est, &tru)
+        } else {
+            f64::NAN
+        },
+        rms_error_ratio: err / true_rms,
+        true_rms_m: true_rms,
+        estimated_rms_m: rms(est.iter().copied()),
+        section_peak_error_max_m: section_errors.iter().copied().reduce(f64::max),
+        sections_100m: section_errors.len(),
+        series: pairs.iter().map(|p| (p.grid_m, p.est, p.truth)).collect(),
+    }
+}
+
+fn point_index(p: FloorPoint) -> usize {
+    match p {
+        FloorPoint::Front => 0,
+        FloorPoint::Centre => 1,
+        FloorPoint::Rear => 2,
+    }
+}
+
+/// Per-interval comfort rows and the overall figures per floor point.
+pub fn comfort_score(run: &RunOutput, interval_s: f64) -> (Vec<ComfortRow>, Vec<ComfortScore>) {
+    let fs = run.sample_rate_hz;
+    let window_rms = |series: &[f32], t_end: f64| -> f64 {
+        let end = ((t_end * fs).round() as usize).min(series.len());
+        let start = end.saturating_sub((interval_s * fs).round() as usize);
+        rms(series[start..end].iter().map(|&v| f64::from(v)))
+    };
+    let mut rows = Vec::new();
+    for e in &run.events {
+        if let EventKind::Comfort {
+            point,
+            wb_rms_m_s2,
+            wk_rms_m_s2,
+            ..
+        } = e.kind
+        {
+            let i = point_index(point);
+            rows.push(ComfortRow {
+                time_s: e.time_s,
+                point: point.name(),
+                true_wb: window_rms(&run.true_wb[i], e.time_s),
+                estimated_wb: f64::from(wb_rms_m_s2),
+                true_wk: window_rms(&run.true_wk[i], e.time_s),
+                estimated_wk: f64::from(wk_rms_m_s2),
+            });
+        }
+    }
+    let scores = [FloorPoint::Front, FloorPoint::Centre, FloorPoint::Rear]
+        .iter()
+        .map(|p| {
+            let r: Vec<&ComfortRow> = rows.iter().filter(|r| r.point == p.name()).collect();
+            let t = rms(r.iter().map(|r| r.true_wb));
+            let e = rms(r.iter().map(|r| r.estimated_wb));
+            ComfortScore {
+                point: p.name(),
+                intervals: r.len(),
+                true_wb_rms_m_s2: t,
+                estimated_wb_rms_m_s2: e,
+                wb_error: e / t - 1.0,
+                true_wk_rms_m_s2: rms(r.iter().map(|r| r.true_wk)),
+                estimated_wk_rms_m_s2: rms(r.iter().map(|r| r.estimated_wk)),
+            }
+        })
+        .collect();
+    (rows, scores)
+}
+
+/// The first suspension fault reported.
+pub fn suspension_score(run: &RunOutput) -> Option<SuspensionScore> {
+    run.events.iter().find_map(|e| match e.kind {
+        EventKind::SuspensionFault { element, fraction } => Some(SuspensionScore {
+            element: element.to_string(),
+            fraction,
+            time_s: e.time_s,
+            distance_m: e.distance_m,
+        }),
+        _ => None,
+    })
+}
+
+/// Detection delay and recovery of each injected fault.
+pub fn sensor_fault_scores(
+    run: &RunOutput,
+    config: &TrackConfig,
+    faults: &[InjectedFault],
+    true_rms: f64,
+) -> Vec<SensorFaultScore> {
+    let (pairs, _) = d1_pairs(&run.points, config);
+    faults
+        .iter()
+        .map(|f| {
+            let detected = run.events.iter().find_map(|e| match e.kind {
+                EventKind::SensorFault { kind }
+                    if e.time_s >= f.start_s - 1e-9 && f.kind.expected().contains(&kind) =>
+                {
+                    Some((e.time_s - f.start_s, kind.name()))
+                }
+                _ => None,
+            });
+            let end = f.start_s + f.duration_s;
+            let after: Vec<f64> = pairs
+                .iter()
+                .filter(|p| p.time_s >= end + RECOVERY_S && p.time_s < end + RECOVERY_S + 20.0)
+                .map(|p| p.est - p.truth)
+                .collect();
+            SensorFaultScore {
+                kind: f.kind.name(),
+                start_s: f.start_s,
+                duration_s: f.duration_s,
+                detected_after_s: detected.map(|d| d.0),
+                reported_as: detected.map(|d| d.1),
+                track_error_ratio_after: (!after.is_empty())
+                    .then(|| rms(after.iter().copied()) / true_rms),
+            }
+        })
+        .collect()
+}
