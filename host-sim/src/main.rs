@@ -6,6 +6,8 @@ use railmon_sim::modes;
 use railmon_sim::vehicle::{preset_named, VehicleArgs};
 use std::process::ExitCode;
 
+mod record_cmd;
+
 #[derive(Parser)]
 #[command(
     name = "railmon",
@@ -41,8 +43,12 @@ enum Command {
     Weighting(railmon_sim::comfort_cmd::WeightingArgs),
     /// Ride comfort of an acceleration record: ISO 2631-1, EN 12299, Sperling.
     Comfort(railmon_sim::comfort_cmd::ComfortArgs),
+    /// Run the onboard monitor on a simulated ride and score it against the truth.
+    Monitor(Box<railmon_sim::monitor_cmd::MonitorArgs>),
     /// Decode the monitor's frames from a byte file: one JSON line per good frame.
     Decode(railmon_sim::decode_cmd::DecodeArgs),
+    /// Record what the ADXL355 on bogie 1 returns over a scenario: its raw data registers, speed and time, for the firmware's replay.
+    Record(Box<record_cmd::RecordArgs>),
 }
 
 #[derive(Args)]
@@ -109,7 +115,9 @@ fn main() -> ExitCode {
         Some(Command::Rerun(args)) => railmon_sim::rerun_cmd::run(args),
         Some(Command::Weighting(args)) => railmon_sim::comfort_cmd::run_weighting(args),
         Some(Command::Comfort(args)) => railmon_sim::comfort_cmd::run_comfort(args),
+        Some(Command::Monitor(args)) => railmon_sim::monitor_cmd::run_cmd(args),
         Some(Command::Decode(args)) => railmon_sim::decode_cmd::run(args),
+        Some(Command::Record(args)) => record_cmd::run(args),
         None => railmon_sim::main_job::run(&railmon_sim::main_job::default_out()),
     };
     match result {
