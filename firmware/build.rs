@@ -1,5 +1,5 @@
 //! Puts `memory.x` (the mps2-an386 memory map) on the linker's search path for
-//! bare-metal builds; cortex-m-rt's `link.x` includes it. `-Tlink.x` itself is
+//! this package's bare-metal binaries; cortex-m-rt's `link.x` includes it. `-Tlink.x` itself is
 //! passed by `.cargo/config.toml`.
 use std::{env, fs, path::PathBuf};
 
@@ -11,5 +11,7 @@ fn main() {
     }
     let out = PathBuf::from(env::var_os("OUT_DIR").expect("cargo sets OUT_DIR"));
     fs::write(out.join("memory.x"), include_bytes!("memory.x")).expect("write memory.x");
-    println!("cargo:rustc-link-search={}", out.display());
+    // For this package's own binaries only: a search path would reach every
+    // dependent's link too, where a board's own memory.x must win.
+    println!("cargo:rustc-link-arg-bins=-L{}", out.display());
 }

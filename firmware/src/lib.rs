@@ -21,11 +21,15 @@ use railmon_core::modal::{analyse, ModalAnalysis};
 use railmon_core::model::{half12, Half12, ModelError};
 use railmon_core::VehicleParams;
 
-#[cfg(target_os = "none")]
+#[cfg(all(target_os = "none", feature = "qemu"))]
 pub mod qemu;
 
 pub mod adxl355;
 pub mod event_log;
+pub mod recording;
+pub mod replay;
+pub mod speed;
+pub mod telemetry;
 
 /// Capacity of one report line, bytes.
 pub const LINE_CAPACITY: usize = 128;
