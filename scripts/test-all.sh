@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # railmon's one test command: formatting, lints (host and firmware target),
-# the firmware's release build, then every test, including the firmware
-# under QEMU (needs qemu-system-arm; `.ci/run` installs it).
+# the firmware's release builds (QEMU and the STM32F4 board), then every
+# test, including the firmware under QEMU (needs qemu-system-arm; `.ci/run`
+# installs it).
 # Ends with one line `N passed, M failed` totalled over all test binaries.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -21,6 +22,14 @@ cargo clippy -p railmon-core -p railmon-firmware --target "$TARGET" -- -D warnin
 
 step "cargo build --release -p railmon-core -p railmon-firmware --target $TARGET"
 cargo build --release -p railmon-core -p railmon-firmware --target "$TARGET"
+
+# The STM32F4 board on its own: built with the firmware library's default
+# `qemu` feature off, so it cannot share an invocation with the QEMU build.
+step "cargo clippy -p railmon-board-stm32f4 --target $TARGET -- -D warnings"
+cargo clippy -p railmon-board-stm32f4 --target "$TARGET" -- -D warnings
+
+step "cargo build --release -p railmon-board-stm32f4 --target $TARGET"
+cargo build --release -p railmon-board-stm32f4 --target "$TARGET"
 
 step "cargo test --workspace --no-fail-fast"
 log="$(mktemp "${TMPDIR:-/tmp}/railmon-test.XXXXXX")"
