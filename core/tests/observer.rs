@@ -286,3 +286,90 @@ fn rear_inputs_return_what_was_written_lag_metres_back() {
         assert!((known[2 * i + 1] - 0.001 * v).abs() < 1e-6);
     }
 }
+
+#[test]
+fn monitor_survives_garbage_and_recovers() {
+    use railmon_core::event::EventKind;
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign, EVENT_CAPACITY};
+    use railmon_core::sample::{Sample, Validity};
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let design = MonitorDesign::new(&cfg).unwrap();
+    let mut mon = Monitor::new(&design).unwrap();
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let specials = [
+        f32::NAN,
+        f32::INFINITY,
+        -f32::INFINITY,
+        1e30,
+        -1e30,
+        0.0,
+        9.81,
+    ];
+    let mut t = 0.0f64;
+    let mut resets = 0;
+    for i in 0..60_000u32 {
+        let r = next();
+        // Mostly plausible samples, with every kind of garbage mixed in.
+        let garbage = r % 17 == 0;
+        let pick = |k: u64| specials[(k % specials.len() as u64) as usize];
+        let noise = ((r >> 8) % 1000) as f32 * 1e-4;
+        let accel = if garbage {
+            [pick(r >> 3), pick(r >> 5), pick(r >> 7)]
+        } else {
+            [noise, noise, 9.81 + noise]
+        };
+        t += match r % 101 {
+            0 => -0.5,
+            1 => 3.0,
+            2 => f64::NAN,
+            _ => 1e-3,
+        };
+        if !t.is_finite() {
+            t = f64::from(i) * 1e-3;
+        }
+        let s = Sample {
+            time_s: t,
+            accel_m_s2: accel,
+            speed_m_s: if r % 97 == 0 { f32::NAN } else { 11.0 },
+            validity: Validity {
+                saturated: r % 89 == 0,
+                missing: r % 83 == 0,
+                speed_unknown: false,
+            },
+        };
+        let out = mon.push(&s);
+        assert!(out.pending_events <= EVENT_CAPACITY);
+        while let Some(e) = mon.pop_event() {
+            if matches!(e.kind, EventKind::FilterReset { .. }) {
+                resets += 1;
+            }
+        }
+        assert!(
+            mon.state().iter().all(|v| v.is_finite()),
+            "state not finite at {i}"
+        );
+    }
+    // Then clean data: estimates come back and stay finite and settled.
+    for k in 0..20_000u32 {
+        t += 1e-3;
+        let z = 9.81 + 0.05 * (t as f32 * 6.0).sin() + 1e-4 * (k % 7) as f32;
+        let s = Sample {
+            time_s: t,
+            accel_m_s2: [1e-4 * (k % 5) as f32, 1e-4 * (k % 3) as f32, z],
+            speed_m_s: 11.0,
+            validity: Validity::OK,
+        };
+        mon.push(&s);
+        while mon.pop_event().is_some() {}
+    }
+    let e = mon.estimate();
+    assert!(e.settled, "not settled after 20 s of clean data");
+    assert!(e.rail_m.is_finite() && e.floor_m_s2.iter().all(|v| v.is_finite()));
+    assert!(resets >= 1);
+}
