@@ -15,7 +15,7 @@ mod record_cmd;
     about = "Railcar vibration models and the railmon onboard monitor, on a desktop."
 )]
 #[command(
-    long_about = "Railcar vibration models and the railmon onboard monitor, on a desktop.\n\nWith no command, runs the built-in AALRT study: the AALRT preset's modes and a half-car run over the thesis's measured AALRT profile (Appendix G) at 40 km/h, with files in ./railmon-out/."
+    long_about = "Railcar vibration models and the railmon onboard monitor, on a desktop.\n\nWith no command, runs the built-in AALRT study: the AALRT preset's modes, a half-car run over the thesis's measured AALRT profile (Appendix G) at 40 km/h, and the onboard monitor on the same ride, with files in ./railmon-out/."
 )]
 struct Cli {
     #[command(subcommand)]

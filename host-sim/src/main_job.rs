@@ -2,6 +2,7 @@
 
 use crate::error::Failure;
 use crate::modes;
+use crate::monitor_cmd::{self, MonitorArgs};
 use crate::simulate_cmd::{self, write_json, SimulateArgs};
 use crate::vehicle::{Vehicle, VehicleArgs};
 use railmon_core::model::ModelKind;
@@ -14,7 +15,8 @@ pub const OUT_DIR: &str = "railmon-out";
 pub const SPEED_KMH: f64 = 40.0;
 
 /// Runs the AALRT preset's modes and a half-car run over the Appendix G
-/// profile at 40 km/h, prints both, and writes everything to `out`.
+/// profile at 40 km/h, prints both, and writes everything to `out`; then
+/// the onboard monitor on the same ride, into `out/monitor/`.
 pub fn run(out: &Path) -> Result<(), Failure> {
     let vehicle_args = VehicleArgs {
         preset: Some("aalrt".into()),
@@ -48,7 +50,25 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         "\nFiles in {}/: modes.json, summary.json, timeseries.csv, response.png, spectrum.png",
         out.display()
     );
-    Ok(())
+    // The onboard monitor on the same ride: ADXL355 on bogie 1, scored
+    // against the plant's truth.
+    println!("\nThe onboard monitor on the same profile (ADXL355 on bogie 1, vertical10 plant):");
+    let monitor = MonitorArgs {
+        track: None,
+        synthetic: None,
+        speed: SPEED_KMH,
+        preset: Some("aalrt".into()),
+        vehicle: None,
+        sensor: "adxl355".into(),
+        fault: Vec::new(),
+        sensor_fault: Vec::new(),
+        mismatch: 0.0,
+        seed: 1,
+        distance: None,
+        out: Some(out.join("monitor")),
+        json: false,
+    };
+    monitor_cmd::run_cmd(&monitor)
 }
 
 /// The default output directory, relative to the working directory.

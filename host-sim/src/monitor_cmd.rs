@@ -402,7 +402,10 @@ pub fn summary_table(s: &MonitorSummary) -> String {
 
 /// Runs `railmon monitor`.
 pub fn run_cmd(args: &MonitorArgs) -> Result<(), Failure> {
-    let out = monitor(args, !args.json)?;
+    let out = monitor(
+        args,
+        !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr()),
+    )?;
     if let Some(dir) = &args.out {
         write_outputs(dir, &out)?;
     }
