@@ -609,6 +609,8 @@ pub struct Filter {
     /// `x̂[k−1|k−1]`, the last corrected estimate.
     filtered: [f32; STATES],
     gain: GainPoint,
+    /// `1/√S_ii` of `gain`, kept off the per-step path.
+    inv_sd: [f32; MEASUREMENTS],
     scheduled_at: f32,
 }
 
@@ -619,6 +621,7 @@ impl Filter {
             x: [0.0; STATES],
             filtered: [0.0; STATES],
             gain: design.gains[0],
+            inv_sd: [0.0; MEASUREMENTS],
             scheduled_at: f32::NAN,
         };
         f.schedule(design, speed_m_s);
@@ -632,6 +635,7 @@ impl Filter {
         if moved.is_nan() || moved > RESCHEDULE_M_S {
             let (i, t) = schedule_position(speed_m_s);
             self.gain = lerp_gain(&design.gains[i], &design.gains[i + 1], t);
+            self.inv_sd = self.gain.variance.map(|v| 1.0 / libm::sqrtf(v));
             self.scheduled_at = speed_m_s;
         }
     }
@@ -697,7 +701,7 @@ impl Filter {
             }
             Update {
                 nu,
-                normalised: core::array::from_fn(|m| nu[m] / libm::sqrtf(g.variance[m])),
+                normalised: core::array::from_fn(|m| nu[m] * self.inv_sd[m]),
                 variance: g.variance,
                 nis,
                 log_likelihood: -0.5 * (nis + g.log_det),

@@ -3,8 +3,8 @@
 
 use crate::error::{Failure, InputError};
 use crate::monitor_eval::{
-    comfort_score, sensor_fault_scores, suspension_score, track_score, ComfortRow, ComfortScore,
-    SensorFaultScore, SuspensionScore, TrackScore,
+    comfort_score, compare_d1, sensor_fault_scores, suspension_score, track_score, ComfortRow,
+    ComfortScore, SensorFaultScore, SuspensionScore, TrackScore,
 };
 use crate::monitor_run::{mismatched, run, InjectedFault, RunOutput, Scenario};
 use crate::output::{create_dir, write_file};
@@ -188,10 +188,10 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
     if let Some(b) = bar {
         b.finish_and_clear();
     }
-    let track_d1 = track_score(&run, &config.track, &sensor_faults);
+    let d1 = compare_d1(&run, &config.track);
+    let track_d1 = track_score(&d1, &sensor_faults);
     let (comfort_rows, comfort) = comfort_score(&run, config.comfort_interval_s);
-    let sensor_fault_scores =
-        sensor_fault_scores(&run, &config.track, &sensor_faults, track_d1.true_rms_m);
+    let sensor_fault_scores = sensor_fault_scores(&run, &d1, &sensor_faults, track_d1.true_rms_m);
     let summary = MonitorSummary {
         vehicle: vehicle.name.clone(),
         track: source,

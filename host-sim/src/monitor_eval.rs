@@ -97,6 +97,19 @@ struct D1Pair {
     truth: f64,
 }
 
+/// The D1 samples of estimate and truth on one grid, and the peaks of each
+/// complete 100 m section (estimate, truth): computed once per run.
+pub struct D1Comparison {
+    pairs: Vec<D1Pair>,
+    peaks: Vec<(f32, f32)>,
+}
+
+/// Runs the estimate and the truth through two identical track analyses.
+pub fn compare_d1(run: &RunOutput, config: &TrackConfig) -> D1Comparison {
+    let (pairs, peaks) = d1_pairs(&run.points, config);
+    D1Comparison { pairs, peaks }
+}
+
 fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f32)>) {
     let (Ok(mut est), Ok(mut tru)) = (TrackQuality::new(config), TrackQuality::new(config)) else {
         return (Vec::new(), Vec::new());
@@ -164,8 +177,8 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 /// The track figures.
-pub fn track_score(run: &RunOutput, config: &TrackConfig, faults: &[InjectedFault]) -> TrackScore {
-    let (pairs, peaks) = d1_pairs(&run.points, config);
+pub fn track_score(d1: &D1Comparison, faults: &[InjectedFault]) -> TrackScore {
+    let (pairs, peaks) = (&d1.pairs, &d1.peaks);
     let kept: Vec<&D1Pair> = pairs
         .iter()
         .filter(|p| p.grid_m >= TRACK_WARMUP_M && !in_fault_window(p.time_s, faults))
@@ -268,11 +281,11 @@ pub fn suspension_score(run: &RunOutput) -> Option<SuspensionScore> {
 /// Detection delay and recovery of each injected fault.
 pub fn sensor_fault_scores(
     run: &RunOutput,
-    config: &TrackConfig,
+    d1: &D1Comparison,
     faults: &[InjectedFault],
     true_rms: f64,
 ) -> Vec<SensorFaultScore> {
-    let (pairs, _) = d1_pairs(&run.points, config);
+    let pairs = &d1.pairs;
     faults
         .iter()
         .map(|f| {
