@@ -106,8 +106,15 @@ proptest! {
         let m = half12(&p).unwrap();
         let ss = state_space::<12, 4, 24, 8>(&m).unwrap();
         let scale = ss.a.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
+        // The half car's two rigid modes (free longitudinal motion) are
+        // defective double eigenvalues at 0 (a Jordan block of x and ẋ),
+        // which rounding moves by O(√(ε‖A‖)), not O(ε‖A‖) (Wilkinson, "The
+        // Algebraic Eigenvalue Problem", §2.22): 3.4e-6 seen for ‖A‖ ≈ 1e5.
+        // A real instability (a sign error in K, as the thesis code's
+        // +495 rad/s pole) is orders of magnitude beyond this bound.
+        let tol = 1e-9 * scale + 10.0 * (f64::EPSILON * scale).sqrt();
         for s in eigenvalues(&ss.a).unwrap() {
-            prop_assert!(s.re <= 1e-9 * scale, "unstable pole {:?}", s);
+            prop_assert!(s.re <= tol, "unstable pole {:?} (tolerance {})", s, tol);
         }
     }
 }
