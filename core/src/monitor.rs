@@ -24,7 +24,7 @@
 //! Every capacity is a constant: [`EVENT_CAPACITY`] events queued (oldest
 //! dropped first, counted), [`MAX_FILL_SAMPLES`] samples bridged over a gap.
 
-use crate::comfort::{ComfortError, Weighting, WeightingFilter};
+use crate::comfort::{ComfortError, Weighting, WeightingDesign, WeightingFilter};
 use crate::event::{Event, EventKind, FloorPoint, ResetReason, SensorFaultKind};
 use crate::model::{self, ModelError};
 use crate::observer::{
@@ -35,7 +35,7 @@ use crate::params::{Param, ParamError, VehicleParams};
 use crate::sample::Sample;
 use crate::sensor_health::{self, HealthEvent, SensorHealth, SensorHealthConfig};
 use crate::suspension::{self, SuspensionConfig, SuspensionHealth, HYPOTHESES};
-use crate::track::{self, TrackConfig, TrackEvent, TrackQuality};
+use crate::track::{self, TrackConfig, TrackDesign, TrackEvent, TrackQuality};
 
 /// Events the queue holds before the oldest is dropped.
 pub const EVENT_CAPACITY: usize = 64;
@@ -56,6 +56,7 @@ pub const BIAS_WARMUP_S: f64 = 2.0;
 
 /// What the monitor is set up with.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::monitor))]
 pub struct MonitorConfig {
     pub params: VehicleParams,
     /// Sample rate, Hz.
@@ -135,6 +136,7 @@ impl core::error::Error for ConfigError {}
 
 /// Everything computed from a [`MonitorConfig`] before the first sample.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::monitor))]
 pub struct MonitorDesign {
     pub config: MonitorConfig,
     /// Samples per observer step.
@@ -148,6 +150,11 @@ pub struct MonitorDesign {
     pub rear_lags_m: [f32; observer::LAGS],
     /// Floor positions ahead of the carbody centre, m.
     pub floor_x_m: [f32; FLOOR_POINTS],
+    /// The track analysis' band-pass, for its resampling step.
+    pub track: TrackDesign,
+    /// The comfort weightings (Wb, Wk) at the observer rate.
+    pub wb: WeightingDesign,
+    pub wk: WeightingDesign,
 }
 
 impl MonitorDesign {
@@ -164,7 +171,7 @@ impl MonitorDesign {
             return Err(ConfigError::MinSpeed);
         }
         config.health.validate().map_err(ConfigError::Health)?;
-        TrackQuality::new(&config.track).map_err(ConfigError::Track)?;
+        let track = TrackDesign::new(&config.track).map_err(ConfigError::Track)?;
         let m = model::vertical6(&config.params).map_err(ConfigError::Param)?;
         let half_wheelbase = config
             .params
@@ -188,7 +195,8 @@ impl MonitorDesign {
             return Err(ConfigError::VehicleTooLong);
         }
         let bogie_x = 0.5 * (m.wheel_x[0] + m.wheel_x[1]);
-        WeightingFilter::new(Weighting::Wb, rate).map_err(ConfigError::Comfort)?;
+        let wb = WeightingDesign::new(Weighting::Wb, rate).map_err(ConfigError::Comfort)?;
+        let wk = WeightingDesign::new(Weighting::Wk, rate).map_err(ConfigError::Comfort)?;
         let mut config = *config;
         config.observer = oc;
         Ok(Self {
@@ -199,6 +207,9 @@ impl MonitorDesign {
             floor,
             rear_lags_m,
             floor_x_m: [bogie_x as f32, 0.0, -bogie_x as f32],
+            track,
+            wb,
+            wk,
         })
     }
 }
@@ -297,14 +308,11 @@ impl<'d> Monitor<'d> {
     /// (`startup`) event.
     pub fn new(design: &'d MonitorDesign) -> Result<Self, ConfigError> {
         let c = &design.config;
-        let rate = design.observer_rate_hz;
-        let comfort = || -> Result<FloorComfort, ConfigError> {
-            Ok(FloorComfort {
-                wb: WeightingFilter::new(Weighting::Wb, rate).map_err(ConfigError::Comfort)?,
-                wk: WeightingFilter::new(Weighting::Wk, rate).map_err(ConfigError::Comfort)?,
-                sum_wb2: 0.0,
-                sum_wk2: 0.0,
-            })
+        let comfort = || FloorComfort {
+            wb: WeightingFilter::from_design(&design.wb),
+            wk: WeightingFilter::from_design(&design.wk),
+            sum_wb2: 0.0,
+            sum_wk2: 0.0,
         };
         let v0 = observer::SPEED_GRID_M_S[0];
         let mut m = Self {
@@ -312,9 +320,9 @@ impl<'d> Monitor<'d> {
             health: SensorHealth::new(&c.health).map_err(ConfigError::Health)?,
             filters: core::array::from_fn(|h| Filter::new(&design.bank[h], v0)),
             rear: RearInputs::new(design.rear_lags_m),
-            track: TrackQuality::new(&c.track).map_err(ConfigError::Track)?,
+            track: TrackQuality::from_design(&design.track),
             track_origin_m: None,
-            comfort: [comfort()?, comfort()?, comfort()?],
+            comfort: [comfort(), comfort(), comfort()],
             comfort_samples: 0,
             comfort_start_s: 0.0,
             suspension: SuspensionHealth::new(&c.suspension),

@@ -119,6 +119,7 @@ const G: f64 = crate::GRAVITY;
 /// What the observer is designed for.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct ObserverConfig {
     /// Accelerometer ahead of bogie 1's centre, m.
     pub mount_x_m: f64,
@@ -210,6 +211,7 @@ impl From<LinalgError> for DesignError {
 
 /// The discretised vehicle part of one model (one hypothesis), `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct VehicleBlock {
     /// `x_v[k+1] = Φ x_v + Γ u + Γ_r ẇ`.
     pub phi: [[f32; VEHICLE]; VEHICLE],
@@ -224,6 +226,7 @@ pub struct VehicleBlock {
 
 /// The filter constants at one design speed, `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct GainPoint {
     /// `K`, measurement-update gain.
     pub k: [[f32; MEASUREMENTS]; STATES],
@@ -239,6 +242,7 @@ pub struct GainPoint {
 
 /// One model's observer: its vehicle block and its scheduled gains.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct FilterDesign {
     pub vehicle: VehicleBlock,
     pub gains: [GainPoint; SPEED_POINTS],
@@ -249,6 +253,7 @@ pub struct FilterDesign {
 /// Carbody floor vertical accelerations `a = F_v x_v + F_u u`, at
 /// `FLOOR_POINTS` positions (above bogie 1, centre, above bogie 2).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct FloorRows {
     pub v: [[f32; VEHICLE]; FLOOR_POINTS],
     pub u: [[f32; INPUTS]; FLOOR_POINTS],

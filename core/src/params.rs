@@ -169,6 +169,24 @@ pub struct VehicleParams {
     values: [Option<f64>; Param::COUNT],
 }
 
+/// By hand: the values are private, so the baked expression goes through
+/// [`VehicleParams::from_values`].
+#[cfg(feature = "bake")]
+impl databake::Bake for VehicleParams {
+    fn bake(&self, ctx: &databake::CrateEnv) -> databake::TokenStream {
+        ctx.insert("railmon_core");
+        let values = self.values.bake(ctx);
+        databake::quote! { railmon_core::params::VehicleParams::from_values(#values) }
+    }
+}
+
+#[cfg(feature = "bake")]
+impl databake::BakeSize for VehicleParams {
+    fn borrows_size(&self) -> usize {
+        0
+    }
+}
+
 impl Default for VehicleParams {
     fn default() -> Self {
         Self::new()
@@ -181,6 +199,12 @@ impl VehicleParams {
         Self {
             values: [None; Param::COUNT],
         }
+    }
+
+    /// The set with these values, indexed by [`Param::index`] (for baked
+    /// designs: see the `bake` feature).
+    pub const fn from_values(values: [Option<f64>; Param::COUNT]) -> Self {
+        Self { values }
     }
 
     /// The set with `param` set to `value` (for building presets in `const`).

@@ -239,6 +239,7 @@ pub struct FaultCounters {
 /// 1 kHz.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::sensor_health))]
 pub struct SensorHealthConfig {
     /// Nominal sample period, s. Default 1 ms.
     pub sample_period_s: f32,

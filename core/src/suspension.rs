@@ -89,6 +89,7 @@ pub fn design_bank(
 /// Decision settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::suspension))]
 pub struct SuspensionConfig {
     /// Forgetting distance of the log-likelihood sums, m.
     pub window_m: f32,

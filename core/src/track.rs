@@ -120,6 +120,7 @@ pub const D1_LONG_WAVELENGTH_M: f64 = 25.0;
 /// Configuration of a [`TrackQuality`] analysis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::track))]
 pub struct TrackConfig {
     /// Distance step of the resampled signal, m; in
     /// [[`MIN_STEP_M`], `short_wavelength_m / 4`] (0.75 m for D1). Default
@@ -306,6 +307,21 @@ impl Biquad {
         }
     }
 
+    /// `[b0, b1, b2, a1, a2]`.
+    fn coefs(&self) -> [f32; 5] {
+        [self.b[0], self.b[1], self.b[2], self.a[0], self.a[1]]
+    }
+
+    /// The biquad of `[b0, b1, b2, a1, a2]`, at rest.
+    fn from_coefs(c: &[f32; 5]) -> Self {
+        Biquad {
+            b: [c[0], c[1], c[2]],
+            a: [c[3], c[4]],
+            z1: 0.0,
+            z2: 0.0,
+        }
+    }
+
     #[inline]
     fn process(&mut self, x: f32) -> f32 {
         let y = self.b[0] * x + self.z1;
@@ -410,27 +426,22 @@ fn section_index(at: f64, len: f64) -> u64 {
     libm::floor(at / len) as u64
 }
 
-/// Onboard track-quality analysis (see the module documentation).
-#[derive(Clone, Debug)]
-pub struct TrackQuality {
-    config: TrackConfig,
-    hp: Biquad,
-    lp: Biquad,
-    delay_m: f64,
-    sections: [Option<SectionAcc>; MAX_SECTION_SCALES],
-    alert_len: f64,
-    alert_section: Option<u64>,
-    alerted: bool,
-    /// Last accepted time sample: (time, speed, distance, irregularity).
-    prev: Option<(f64, f32, f64, f32)>,
-    next_mark: u64,
-    prime_pending: bool,
-    last_d1: Option<f32>,
-    counters: TrackCounters,
-    events: Deque<TrackEvent, EVENT_QUEUE_CAPACITY>,
+/// A [`TrackConfig`] validated and its band-pass designed (`f64`: the
+/// pre-warped Butterworth sections as `[b0, b1, b2, a1, a2]`, and the
+/// band-centre group delay). Plain data, so a board can keep it precomputed
+/// ([`crate::monitor::MonitorDesign`]) and start its [`TrackQuality`]
+/// without the design maths.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::track))]
+pub struct TrackDesign {
+    pub config: TrackConfig,
+    pub high_pass: [f32; 5],
+    pub low_pass: [f32; 5],
+    /// Group delay at the band centre, m.
+    pub delay_m: f64,
 }
 
-impl TrackQuality {
+impl TrackDesign {
     /// Validates `config` and designs the band-pass for its step.
     pub fn new(config: &TrackConfig) -> Result<Self, TrackConfigError> {
         let c = *config;
@@ -454,27 +465,73 @@ impl TrackQuality {
         if !(fin(c.max_gap_s) && c.max_gap_s > 0.0) {
             return Err(TrackConfigError::GapInvalid);
         }
-        let mut sections = [None; MAX_SECTION_SCALES];
         let mut alert_len = f64::INFINITY;
-        for (slot, len) in sections.iter_mut().zip(c.section_lengths_m.iter()) {
-            if let Some(len) = *len {
-                if !(fin(len) && len >= c.step_m && len <= MAX_SECTION_M) {
-                    return Err(TrackConfigError::SectionLengthInvalid);
-                }
-                *slot = Some(SectionAcc::new(len));
-                alert_len = alert_len.min(len);
+        for len in c.section_lengths_m.iter().flatten() {
+            if !(fin(*len) && *len >= c.step_m && *len <= MAX_SECTION_M) {
+                return Err(TrackConfigError::SectionLengthInvalid);
             }
+            alert_len = alert_len.min(*len);
         }
         if !alert_len.is_finite() {
             return Err(TrackConfigError::NoSections);
         }
         let hp = Biquad::butterworth(1.0 / c.long_wavelength_m, c.step_m, true);
         let lp = Biquad::butterworth(1.0 / c.short_wavelength_m, c.step_m, false);
-        let mut tq = TrackQuality {
+        let mut design = TrackDesign {
             config: c,
-            hp,
-            lp,
+            high_pass: hp.coefs(),
+            low_pass: lp.coefs(),
             delay_m: 0.0,
+        };
+        let centre = libm::sqrt(c.short_wavelength_m * c.long_wavelength_m);
+        design.delay_m = TrackQuality::from_design(&design).group_delay_m(centre);
+        Ok(design)
+    }
+}
+
+/// Onboard track-quality analysis (see the module documentation).
+#[derive(Clone, Debug)]
+pub struct TrackQuality {
+    config: TrackConfig,
+    hp: Biquad,
+    lp: Biquad,
+    delay_m: f64,
+    sections: [Option<SectionAcc>; MAX_SECTION_SCALES],
+    alert_len: f64,
+    alert_section: Option<u64>,
+    alerted: bool,
+    /// Last accepted time sample: (time, speed, distance, irregularity).
+    prev: Option<(f64, f32, f64, f32)>,
+    next_mark: u64,
+    prime_pending: bool,
+    last_d1: Option<f32>,
+    counters: TrackCounters,
+    events: Deque<TrackEvent, EVENT_QUEUE_CAPACITY>,
+}
+
+impl TrackQuality {
+    /// Validates `config` and designs the band-pass for its step.
+    pub fn new(config: &TrackConfig) -> Result<Self, TrackConfigError> {
+        TrackDesign::new(config).map(|d| Self::from_design(&d))
+    }
+
+    /// The analysis of a finished design, at rest: what [`Self::new`] gives
+    /// for `design.config`, without its `f64` maths.
+    pub fn from_design(design: &TrackDesign) -> Self {
+        let c = design.config;
+        let mut sections = [None; MAX_SECTION_SCALES];
+        let mut alert_len = f64::INFINITY;
+        for (slot, len) in sections.iter_mut().zip(c.section_lengths_m.iter()) {
+            if let Some(len) = *len {
+                *slot = Some(SectionAcc::new(len));
+                alert_len = alert_len.min(len);
+            }
+        }
+        TrackQuality {
+            config: c,
+            hp: Biquad::from_coefs(&design.high_pass),
+            lp: Biquad::from_coefs(&design.low_pass),
+            delay_m: design.delay_m,
             sections,
             alert_len,
             alert_section: None,
@@ -485,10 +542,7 @@ impl TrackQuality {
             last_d1: None,
             counters: TrackCounters::default(),
             events: Deque::new(),
-        };
-        let centre = libm::sqrt(c.short_wavelength_m * c.long_wavelength_m);
-        tq.delay_m = tq.group_delay_m(centre);
-        Ok(tq)
+        }
     }
 
     /// The configuration in use.

@@ -49,15 +49,24 @@ impl Section {
         s2: 0.0,
     };
 
-    fn new(c: &SvfCoefs) -> Self {
+    /// `[a1c, a2, a3, m0, m1, m2]` of [`WeightingDesign::sections`], at rest.
+    fn from_coefs(c: &[f32; 6]) -> Self {
         Section {
-            a1c: c.a1c as f32,
-            a2: c.a2 as f32,
-            a3: c.a3 as f32,
-            m: [c.m[0] as f32, c.m[1] as f32, c.m[2] as f32],
+            a1c: c[0],
+            a2: c[1],
+            a3: c[2],
+            m: [c[3], c[4], c[5]],
             s1: 0.0,
             s2: 0.0,
         }
+    }
+
+    fn coefs(c: &SvfCoefs) -> [f32; 6] {
+        [c.a1c, c.a2, c.a3, c.m[0], c.m[1], c.m[2]].map(|v| v as f32)
+    }
+
+    fn coefs_of(s: &Section) -> [f32; 6] {
+        [s.a1c, s.a2, s.a3, s.m[0], s.m[1], s.m[2]]
     }
 
     /// One sample of the linear trapezoidal SVF.
@@ -96,6 +105,56 @@ impl Section {
     }
 }
 
+/// A frequency weighting designed for one sample rate: the `f32`
+/// coefficients of up to four state-variable sections, `[a1c, a2, a3, m0,
+/// m1, m2]` each (see [`crate::comfort`] for the method). Plain data, so a
+/// board can keep it precomputed ([`crate::monitor::MonitorDesign`]) and
+/// build its [`WeightingFilter`]s without the `f64` design maths.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::comfort))]
+pub struct WeightingDesign {
+    pub weighting: Weighting,
+    pub fs_hz: f64,
+    pub sections: [[f32; 6]; 4],
+    /// Sections in use.
+    pub len: u8,
+    /// Samples in [`SETTLING_TIME_S`].
+    pub settling: u32,
+}
+
+impl WeightingDesign {
+    /// Designs `weighting` for sample rate `fs_hz`, which must lie in
+    /// [`MIN_SAMPLE_RATE_HZ`, `MAX_SAMPLE_RATE_HZ`] (`f64`).
+    pub fn new(weighting: Weighting, fs_hz: f64) -> Result<Self, ComfortError> {
+        if !(MIN_SAMPLE_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&fs_hz) {
+            return Err(ComfortError::SampleRateOutOfRange);
+        }
+        let analog = weighting.analog_sections();
+        let count = analog.iter().flatten().count();
+        let mut sections = [Section::coefs_of(&Section::IDENTITY); 4];
+        let mut len = 0;
+        for (i, sec) in analog.iter().flatten().enumerate() {
+            // The weighting's gain K rides on the last section's output mix.
+            let gain = if i + 1 == count {
+                weighting.params().k
+            } else {
+                1.0
+            };
+            if let Some(slot) = sections.get_mut(i) {
+                *slot = Section::coefs(&svf_coefs(&design(sec, fs_hz), gain));
+                len = i as u8 + 1;
+            }
+        }
+        Ok(WeightingDesign {
+            weighting,
+            fs_hz,
+            sections,
+            len,
+            settling: libm::ceil(SETTLING_TIME_S * fs_hz) as u32,
+        })
+    }
+}
+
 /// A frequency weighting realised for one sample rate: up to four cascaded
 /// biquads, designed in `f64` (see [`crate::comfort`] for the method and its
 /// accuracy), run in `f32` as topology-preserving state-variable sections.
@@ -115,34 +174,19 @@ impl WeightingFilter {
     /// Designs `weighting` for sample rate `fs_hz`, which must lie in
     /// [`MIN_SAMPLE_RATE_HZ`, `MAX_SAMPLE_RATE_HZ`].
     pub fn new(weighting: Weighting, fs_hz: f64) -> Result<Self, ComfortError> {
-        if !(MIN_SAMPLE_RATE_HZ..=MAX_SAMPLE_RATE_HZ).contains(&fs_hz) {
-            return Err(ComfortError::SampleRateOutOfRange);
-        }
-        let analog = weighting.analog_sections();
-        let count = analog.iter().flatten().count();
-        let mut sections = [Section::IDENTITY; 4];
-        let mut len = 0;
-        for (i, sec) in analog.iter().flatten().enumerate() {
-            // The weighting's gain K rides on the last section's output mix.
-            let gain = if i + 1 == count {
-                weighting.params().k
-            } else {
-                1.0
-            };
-            let c = svf_coefs(&design(sec, fs_hz), gain);
-            if let Some(slot) = sections.get_mut(i) {
-                *slot = Section::new(&c);
-                len = i + 1;
-            }
-        }
-        Ok(WeightingFilter {
-            weighting,
-            fs: fs_hz,
-            sections,
-            len,
+        Ok(Self::from_design(&WeightingDesign::new(weighting, fs_hz)?))
+    }
+
+    /// The filter of a finished design, at rest (no `f64` maths).
+    pub fn from_design(d: &WeightingDesign) -> Self {
+        WeightingFilter {
+            weighting: d.weighting,
+            fs: d.fs_hz,
+            sections: d.sections.map(|c| Section::from_coefs(&c)),
+            len: usize::from(d.len).min(4),
             processed: 0,
-            settling: libm::ceil(SETTLING_TIME_S * fs_hz) as u32,
-        })
+            settling: d.settling,
+        }
     }
 
     /// Weights one sample. A non-finite input gives NaN and leaves the state

@@ -145,7 +145,9 @@ pub use en12299::{
     MeanComfort, MeanComfortZone, PercentileRule, COMFORT_INTERVAL_S, CONTINUOUS_COMFORT_FACTOR,
     N_MV_FACTOR, N_MV_PERCENTILE, ZONE_INTERVALS,
 };
-pub use filter::{WeightingFilter, MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ, SETTLING_TIME_S};
+pub use filter::{
+    WeightingDesign, WeightingFilter, MAX_SAMPLE_RATE_HZ, MIN_SAMPLE_RATE_HZ, SETTLING_TIME_S,
+};
 pub use metrics::{
     ExpRunningRms, RunningRms, VibrationMeter, VibrationSummary, CREST_FACTOR_LIMIT,
     MTVV_RATIO_LIMIT, RUNNING_RMS_BLOCKS, RUNNING_RMS_TAU_S, SUM_BLOCK, VDV_RATIO_LIMIT,

@@ -29,6 +29,7 @@ pub const Q_BUTTERWORTH: f64 = 1.0 / SQRT_2;
 /// A frequency weighting of ISO 2631-1 / ISO 8041.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::comfort))]
 pub enum Weighting {
     /// Vertical (z) whole-body vibration, seated/standing/recumbent (ISO 2631-1
     /// Table 3 principal weighting).
