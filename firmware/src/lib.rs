@@ -25,9 +25,17 @@ use railmon_core::VehicleParams;
 pub mod qemu;
 
 pub mod adxl355;
+pub mod board_loop;
+pub mod board_config {
+    //! The monitor configuration of the board (shared with the build script).
+    include!("board_config.rs");
+}
+pub mod design;
 pub mod event_log;
+pub mod ram_flash;
 pub mod recording;
 pub mod replay;
+pub mod replay_args;
 pub mod speed;
 pub mod telemetry;
 

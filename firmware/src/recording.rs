@@ -47,12 +47,13 @@
 
 use core::fmt;
 
-use railmon_core::sample::{Sample, Validity};
+use railmon_core::sample::Sample;
 
 use crate::adxl355::{
-    decode_frame, Acceleration, Axis, Mounting, OutputDataRate, Range, RawSample, SignedAxis,
-    DEFAULT_SATURATION_LSB, RAW_MAX, RAW_MIN,
+    decode_frame, Axis, Config, Mounting, OutputDataRate, Range, RawSample, SignedAxis, RAW_MAX,
+    RAW_MIN,
 };
+use crate::board_loop::{sample_of, Stamp};
 
 /// First 8 bytes of every recording.
 pub const MAGIC: [u8; 8] = *b"RMREC355";
@@ -306,18 +307,13 @@ impl Record {
     /// vehicle's axes, saturated when an axis is within the driver's default
     /// threshold of full scale ([`DEFAULT_SATURATION_LSB`]).
     pub fn sample(&self, header: &Header) -> Sample {
-        let raw = self.raw();
-        let a = Acceleration::from_raw(&raw, header.range, &header.mounting);
-        Sample {
+        let config = Config::new(header.range, header.odr).with_mounting(header.mounting);
+        let stamp = Stamp {
             time_s: self.time_s,
-            accel_m_s2: [a.x, a.y, a.z],
             speed_m_s: self.speed_m_s,
-            validity: Validity {
-                saturated: !raw.saturated_axes(DEFAULT_SATURATION_LSB).is_empty(),
-                missing: false,
-                speed_unknown: self.speed_unknown,
-            },
-        }
+            speed_unknown: self.speed_unknown,
+        };
+        sample_of(&self.raw(), &config, stamp)
     }
 }
 

@@ -557,3 +557,30 @@ impl SpiDevice for &ReplaySpi<'_> {
         self.run(operations)
     }
 }
+
+/// The recorded time and speed of each sample the replay served: the
+/// [`StampSource`](crate::board_loop::StampSource) of a replayed board.
+pub struct ReplayStamps<'r, 'a>(pub &'r ReplaySpi<'a>);
+
+impl crate::board_loop::StampSource for ReplayStamps<'_, '_> {
+    fn stamp(&mut self) -> crate::board_loop::Stamp {
+        // Asked only after a read the replay served.
+        self.0
+            .last_served()
+            .map_or(crate::board_loop::Stamp::default(), |r| {
+                crate::board_loop::Stamp {
+                    time_s: r.time_s,
+                    speed_m_s: r.speed_m_s,
+                    speed_unknown: r.speed_unknown,
+                }
+            })
+    }
+}
+
+/// The driver's delay on a replay: records come as fast as they are read.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoDelay;
+
+impl embedded_hal::delay::DelayNs for NoDelay {
+    fn delay_ns(&mut self, _: u32) {}
+}

@@ -1,9 +1,10 @@
-//! railmon's first firmware binary, for QEMU's `mps2-an386` board (Cortex-M4F):
+//! The modal-analysis binary for QEMU's `mps2-an386` board (Cortex-M4F):
 //! computes the AALRT preset's half-car modal analysis with railmon-core,
 //! prints one line per mode through semihosting, then `modes done`, and exits
 //! QEMU with status 0. Any error, panic or fault exits with a failure status.
 //!
-//! Run it with `cargo qemu`. On the host it only builds, to a stub that fails.
+//! Run it with `cargo run -p railmon-firmware --bin qemu-modes --release
+//! --target thumbv7em-none-eabihf`. On the host it only builds, to a stub.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
 #[cfg(target_os = "none")]

@@ -1,0 +1,327 @@
+//! The sensor board on QEMU's `mps2-an386` (Cortex-M4F), with a replayed
+//! ADXL355: reads a `railmon record` recording from the host (semihosting),
+//! serves it through `railmon_firmware::replay::ReplaySpi` to the firmware's
+//! own ADXL355 driver (reset, IDs, configuration, self test, then one
+//! sample per data-ready), and runs the board's loop
+//! (`railmon_firmware::board_loop`) on the baked monitor design: the core
+//! monitor, telemetry frames (to `--frames FILE` on the host), the event log
+//! in (emulated) NOR flash, and the CMSDK watchdog, whose expiry fails the
+//! run. At the end it prints what happened, the event log read back from
+//! flash, and with `--cost` the instruction counts; it exits 0, or with a
+//! failure status on any error, panic or fault.
+//!
+//! `cargo qemu` runs it on the committed recording
+//! (`firmware/recordings/aalrt-40kmh.rmrec`); the command line is described
+//! in `railmon_firmware::replay_args`. On the host it builds to a stub.
+#![cfg_attr(target_os = "none", no_std, no_main)]
+
+#[cfg(target_os = "none")]
+mod board {
+    use core::fmt::Write;
+
+    use cortex_m_rt::entry;
+    use railmon_core::frame::{FrameBody, FrameDecoder, FrameEncoder, MAX_FRAME_LEN};
+    use railmon_firmware::adxl355::{Adxl355, Config, OutputDataRate, Range, SelfTestConfig};
+    use railmon_firmware::board_loop::{Reporter, SensorLoop, StepOutcome, Watchdog};
+    use railmon_firmware::design::DESIGN;
+    use railmon_firmware::event_log::{BlockingFlash, EventLog};
+    use railmon_firmware::qemu::host::File;
+    use railmon_firmware::qemu::{
+        eprintln, exit_failure, exit_success, known_instructions, paint_stack, println, stack_used,
+        CmsdkWatchdog, Ticks,
+    };
+    use railmon_firmware::ram_flash::RamFlash;
+    use railmon_firmware::recording::Recording;
+    use railmon_firmware::replay::{NoDelay, ReplaySpi, ReplayStamps};
+    use railmon_firmware::replay_args::ReplayArgs;
+    use railmon_firmware::telemetry::Telemetry;
+    use railmon_firmware::{board_config, Line};
+
+    railmon_firmware::fault_handlers!();
+    railmon_firmware::watchdog_nmi!();
+    railmon_firmware::systick_wraps!();
+
+    /// The recording `cargo qemu` replays when given none.
+    const DEFAULT_RECORDING: &str =
+        concat!(env!("CARGO_MANIFEST_DIR"), "/recordings/aalrt-40kmh.rmrec");
+    /// Watchdog period, ms of QEMU's virtual time. Generous: without
+    /// `-icount` that is host time, and a loaded CI machine may stall QEMU.
+    const WATCHDOG_MS: u32 = 10_000;
+    /// Size of the emulated NOR flash for the event log: 8 sectors of 4 KiB.
+    const LOG_BYTES: usize = 32 * 1024;
+    /// Largest recording, bytes (the REPLAY region of memory.x).
+    const REPLAY_BYTES: usize = 3328 * 1024;
+    /// Iterations of the calibration loop (2 instructions each).
+    const CALIBRATION_ITERATIONS: u32 = 100_000;
+
+    #[link_section = ".replay"]
+    static mut REPLAY: [u8; REPLAY_BYTES] = [0; REPLAY_BYTES];
+    #[link_section = ".logflash"]
+    static mut LOG_FLASH: [u8; LOG_BYTES] = [0; LOG_BYTES];
+
+    /// Where frames go: a host file, or nowhere (counted all the same).
+    enum Port {
+        File(File),
+        Sink,
+    }
+
+    impl embedded_io::ErrorType for Port {
+        type Error = embedded_io::ErrorKind;
+    }
+
+    impl embedded_io::Write for Port {
+        fn write(&mut self, buf: &[u8]) -> Result<usize, Self::Error> {
+            match self {
+                Port::File(f) => f.write(buf),
+                Port::Sink => Ok(buf.len()),
+            }
+        }
+
+        fn flush(&mut self) -> Result<(), Self::Error> {
+            Ok(())
+        }
+    }
+
+    /// Instructions per loop step.
+    #[derive(Default)]
+    struct Cost {
+        steps: u64,
+        total: u64,
+        worst: u64,
+    }
+
+    fn fail(args: core::fmt::Arguments<'_>) -> ! {
+        eprintln(format_args!("railmon-firmware: {args}"));
+        exit_failure()
+    }
+
+    fn line(args: core::fmt::Arguments<'_>) {
+        let mut l = Line::new();
+        // A line that does not fit is cut, not lost.
+        let _ = l.write_fmt(args);
+        println(&l);
+    }
+
+    #[entry]
+    fn main() -> ! {
+        paint_stack();
+        let Some(cp) = cortex_m::Peripherals::take() else {
+            fail(format_args!("core peripherals taken twice"))
+        };
+        let ticks = Ticks::start(cp.SYST);
+        let boot_start = ticks.now();
+        let mut watchdog = CmsdkWatchdog::start(WATCHDOG_MS);
+
+        let mut cmdline = [0u8; 512];
+        let cmdline = railmon_firmware::qemu::host::cmdline(&mut cmdline).unwrap_or("");
+        let args = match ReplayArgs::parse(cmdline) {
+            Ok(a) => a,
+            Err(e) => fail(format_args!("{e}")),
+        };
+        let path = args.recording.unwrap_or(DEFAULT_RECORDING);
+
+        // Loading the recording stands in for the sensor: not boot time.
+        let load_start = ticks.now();
+        // SAFETY: the only reference ever made to REPLAY, made once here.
+        let buffer = unsafe { &mut *core::ptr::addr_of_mut!(REPLAY) };
+        let bytes = match File::open_read(path).and_then(|mut f| f.read_all(buffer)) {
+            Ok(b) => b,
+            Err(e) => fail(format_args!("{path}: {e}")),
+        };
+        let recording = match Recording::parse(bytes) {
+            Ok(r) => r,
+            Err(e) => fail(format_args!("{path}: {e}")),
+        };
+        let load_ticks = ticks.now() - load_start;
+        let header = *recording.header();
+        let board_range = match board_config::RANGE_G {
+            2 => Range::G2,
+            4 => Range::G4,
+            _ => Range::G8,
+        };
+        if header.odr != OutputDataRate::Hz1000 || header.range != board_range {
+            fail(format_args!(
+                "{path}: recorded at {:?}, {:?}; the board runs 1000 Hz, ±{} g \
+                 (railmon record --odr 1000 --range {})",
+                header.odr,
+                header.range,
+                board_config::RANGE_G,
+                board_config::RANGE_G
+            ));
+        }
+        let replay = match ReplaySpi::new(recording).with_faults(&args.faults) {
+            Ok(r) => r,
+            Err(e) => fail(format_args!("{e}")),
+        };
+
+        let config =
+            Config::new(board_range, OutputDataRate::Hz1000).with_mounting(header.mounting);
+        let mut driver = Adxl355::new(&replay, NoDelay, config);
+        if let Err(e) = driver.init() {
+            fail(format_args!("ADXL355 init: {e}"));
+        }
+        if let Err(e) = driver.self_test(&SelfTestConfig::default()) {
+            fail(format_args!("ADXL355 self test: {e}"));
+        }
+        watchdog.feed();
+
+        // SAFETY: the only reference ever made to LOG_FLASH, made once here.
+        let log_memory = unsafe { &mut *core::ptr::addr_of_mut!(LOG_FLASH) };
+        let log_range = 0..LOG_BYTES as u32;
+        // A real board opens its log; this one's "flash" comes up as zeros
+        // at every boot, which the log refuses as corrupted: format it.
+        let flash = BlockingFlash(RamFlash::new(log_memory));
+        let mut log = match EventLog::format(flash, log_range) {
+            Ok(l) => l,
+            Err(e) => fail(format_args!("event log: {e}")),
+        };
+        let port = match args.frames {
+            Some(p) => match File::create(p) {
+                Ok(f) => Port::File(f),
+                Err(e) => fail(format_args!("{p}: {e}")),
+            },
+            None => Port::Sink,
+        };
+        let mut telemetry = Telemetry::new(port, Some(1));
+        let mut reporter = match Reporter::new(&DESIGN) {
+            Ok(r) => r,
+            // Not expected: the build script designed it from the same
+            // configuration. (Its reason is not printed: the float
+            // formatting that takes would cost 20 KiB of flash.)
+            Err(_) => fail(format_args!("the monitor refuses the baked design")),
+        };
+        let mut sensor = SensorLoop::new(driver);
+        let mut log_encoder = FrameEncoder::new(Some(1));
+        let mut log_errors = 0u32;
+        let mut emit = |body: &FrameBody| {
+            // Errors are counted by telemetry itself; the loop goes on.
+            let _ = telemetry.send(body);
+            if let FrameBody::Event(_) = body {
+                let mut buf = [0u8; MAX_FRAME_LEN];
+                let appended = match log_encoder.encode(body, &mut buf) {
+                    Ok(frame) => log.append(frame).is_ok(),
+                    Err(_) => false,
+                };
+                if !appended {
+                    log_errors = log_errors.saturating_add(1);
+                }
+            }
+        };
+
+        replay.start();
+        let mut stamps = ReplayStamps(&replay);
+        let mut boot_ticks = None;
+        let mut cost = Cost::default();
+        while !replay.finished() {
+            let t0 = ticks.now();
+            let outcome = sensor.step(&mut reporter, &mut stamps, &mut watchdog, &mut emit);
+            let dt = ticks.now() - t0;
+            if outcome == StepOutcome::Sample {
+                if boot_ticks.is_none() {
+                    boot_ticks = Some(ticks.now() - boot_start - load_ticks);
+                }
+                cost.steps += 1;
+                cost.total += dt;
+                cost.worst = cost.worst.max(dt);
+            }
+        }
+        let final_status = FrameBody::Status(reporter.status());
+        emit(&final_status);
+
+        let stats = sensor.stats();
+        let sent = telemetry.stats();
+        line(format_args!(
+            "replay {} records: samples {} bus_errors {} timeouts {} invalid_frames {} \
+             outages {} reinits {} reinit_failures {}",
+            replay.recording().len(),
+            stats.samples,
+            stats.bus_errors,
+            stats.timeouts,
+            stats.invalid_frames,
+            stats.outages,
+            stats.reinits,
+            stats.reinit_failures
+        ));
+        line(format_args!(
+            "telemetry frames_sent {} frames_dropped {}",
+            sent.frames_sent, sent.frames_dropped
+        ));
+        line(format_args!(
+            "log events {} dropped {} errors {}",
+            log.len(),
+            log.dropped(),
+            log_errors
+        ));
+        match log.iter() {
+            Ok(events) => {
+                for event in events {
+                    match event {
+                        Ok(e) => print_logged(e.seq, &e.data),
+                        Err(e) => fail(format_args!("event log read: {e}")),
+                    }
+                }
+            }
+            Err(e) => fail(format_args!("event log read: {e}")),
+        }
+        if args.cost {
+            report_cost(&ticks, &cost, boot_ticks.unwrap_or(0));
+        }
+        let telemetry_ok = sent.frames_dropped == 0;
+        if !telemetry_ok || log_errors > 0 {
+            fail(format_args!("frames were lost"));
+        }
+        exit_success()
+    }
+
+    /// One logged event as a line: `logged SEQ KIND t=MS ms d=CM cm`.
+    fn print_logged(seq: u32, frame: &[u8]) {
+        let mut decoder = FrameDecoder::new();
+        let body = decoder.feed(frame).find_map(|f| f.ok());
+        match body.map(|f| f.body) {
+            Some(FrameBody::Event(e)) => line(format_args!(
+                "logged {seq} {} t={} ms d={} cm",
+                e.kind.name(),
+                (e.time_s * 1e3) as i64,
+                (e.distance_m * 1e2) as i64
+            )),
+            _ => line(format_args!("logged {seq} unreadable")),
+        }
+    }
+
+    /// Converts ticks to instructions with a loop of known length run now,
+    /// and prints `cost` lines.
+    fn report_cost(ticks: &Ticks, cost: &Cost, boot_ticks: u64) {
+        let empty = {
+            let a = ticks.now();
+            ticks.now() - a
+        };
+        let t0 = ticks.now();
+        let insns = known_instructions(CALIBRATION_ITERATIONS);
+        let calib = ticks.now() - t0;
+        // Instructions per tick, as a ratio of integers (no float maths).
+        let to_insns = |t: u64| t.saturating_sub(empty) * insns / calib.max(1);
+        let avg = cost.total.checked_div(cost.steps).map_or(0, to_insns);
+        line(format_args!(
+            "cost calibration_ticks={calib} calibration_instructions={insns} timer_overhead_ticks={empty}"
+        ));
+        line(format_args!(
+            "cost samples={} instructions_per_sample_avg={avg} instructions_per_sample_worst={}",
+            cost.steps,
+            to_insns(cost.worst),
+        ));
+        line(format_args!(
+            "cost boot_instructions={} stack_bytes={}",
+            to_insns(boot_ticks),
+            stack_used()
+        ));
+    }
+}
+
+#[cfg(not(target_os = "none"))]
+fn main() -> std::process::ExitCode {
+    eprintln!(
+        "the qemu firmware runs only on thumbv7em-none-eabihf under QEMU: \
+         run `cargo qemu` (needs qemu-system-arm)"
+    );
+    std::process::ExitCode::FAILURE
+}

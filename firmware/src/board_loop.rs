@@ -1,0 +1,293 @@
+//! The board's loop, written once for every board and for the host:
+//!
+//! - [`Reporter`]: sample in, frame bodies out. It runs the core monitor and
+//!   turns what it raises into telemetry: each event, and a status report
+//!   every [`STATUS_EVERY_SAMPLES`] samples. The host's `railmon replay`
+//!   drives the very same type, so the firmware and the host emit the same
+//!   frames from the same samples.
+//! - [`SensorLoop`]: one step of the board: read the ADXL355 through its
+//!   driver, stamp the sample with time and speed, hand it to the reporter,
+//!   feed the watchdog. A bus error, a data timeout or a frame that cannot
+//!   be a reading becomes a `sensor_fault` event (once per outage), then
+//!   bounded retries and a re-initialisation of the sensor; nothing in a
+//!   step panics, and every step ends by feeding the watchdog.
+//!
+//! What the driver reads becomes a [`Sample`] through [`sample_of`], which
+//! `recording::Record::sample` uses as well.
+
+use embedded_hal::delay::DelayNs;
+use embedded_hal::spi::SpiDevice;
+use railmon_core::event::{Event, EventKind, SensorFaultKind};
+use railmon_core::frame::{FrameBody, Status};
+use railmon_core::monitor::{ConfigError, Monitor, MonitorDesign};
+use railmon_core::sample::{Sample, Validity};
+
+use crate::adxl355::{Acceleration, Adxl355, Adxl355Error, Config, RawSample};
+
+/// Samples between two status frames (1 s at the board's 1 kHz).
+pub const STATUS_EVERY_SAMPLES: u32 = 1000;
+
+/// Consecutive failed reads after which the sensor is re-initialised (and
+/// again after as many more while it keeps failing). At 1 kHz, 3 reads is
+/// 3 ms: long enough to ride over one disturbed transaction, short enough
+/// that a sensor that lost its configuration (a brown-out resets the
+/// ADXL355 to standby) is back within a few samples.
+pub const RETRIES_BEFORE_REINIT: u32 = 3;
+
+/// Time and speed of the sample just read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stamp {
+    /// Sample time, s.
+    pub time_s: f64,
+    /// Train speed, m/s (NaN or anything when unknown).
+    pub speed_m_s: f32,
+    pub speed_unknown: bool,
+}
+
+/// Where a board's samples get their time and speed: a timer and the
+/// speed input on hardware, the recording's own stamps in a replay.
+pub trait StampSource {
+    /// The stamp of the sample the driver has just read.
+    fn stamp(&mut self) -> Stamp;
+}
+
+/// The board's watchdog: the loop feeds it once per step.
+pub trait Watchdog {
+    fn feed(&mut self);
+}
+
+/// No watchdog (host runs and tests).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoWatchdog;
+
+impl Watchdog for NoWatchdog {
+    fn feed(&mut self) {}
+}
+
+/// `raw` as the monitor's sample: converted by the driver's arithmetic to
+/// m/s² in the vehicle's axes, saturated when an axis is within
+/// `config.saturation_lsb` of full scale.
+pub fn sample_of(raw: &RawSample, config: &Config, stamp: Stamp) -> Sample {
+    let a = Acceleration::from_raw(raw, config.range, &config.mounting);
+    Sample {
+        time_s: stamp.time_s,
+        accel_m_s2: [a.x, a.y, a.z],
+        speed_m_s: stamp.speed_m_s,
+        validity: Validity {
+            saturated: !raw.saturated_axes(config.saturation_lsb).is_empty(),
+            missing: false,
+            speed_unknown: stamp.speed_unknown,
+        },
+    }
+}
+
+/// The core monitor with its telemetry: see the [module docs](self).
+pub struct Reporter<'d> {
+    monitor: Monitor<'d>,
+    samples: u32,
+    events: u32,
+    sensor_faults: u32,
+    last: Stamp,
+}
+
+impl<'d> Reporter<'d> {
+    /// A reporter running `design`; the monitor's start-up event is handed
+    /// out with the first sample's frames.
+    pub fn new(design: &'d MonitorDesign) -> Result<Self, ConfigError> {
+        Ok(Reporter {
+            monitor: Monitor::new(design)?,
+            samples: 0,
+            events: 0,
+            sensor_faults: 0,
+            last: Stamp::default(),
+        })
+    }
+
+    /// The monitor, for its estimate and counters.
+    pub fn monitor(&self) -> &Monitor<'d> {
+        &self.monitor
+    }
+
+    /// Pushes one sample; hands `emit` the events it raised, oldest first,
+    /// then, every [`STATUS_EVERY_SAMPLES`] samples, a status.
+    pub fn push(&mut self, sample: &Sample, emit: &mut impl FnMut(&FrameBody)) {
+        self.monitor.push(sample);
+        self.samples = self.samples.saturating_add(1);
+        self.last = Stamp {
+            time_s: sample.time_s,
+            speed_m_s: sample.speed_m_s,
+            speed_unknown: sample.validity.speed_unknown,
+        };
+        self.drain(emit);
+        if self.samples.is_multiple_of(STATUS_EVERY_SAMPLES) {
+            emit(&FrameBody::Status(self.status()));
+        }
+    }
+
+    /// A fault the driver saw (the monitor cannot: no sample came), stamped
+    /// with the last sample's time and the distance run.
+    pub fn driver_fault(&mut self, kind: SensorFaultKind, emit: &mut impl FnMut(&FrameBody)) {
+        let event = Event::new(
+            self.last.time_s,
+            self.monitor.distance_m(),
+            EventKind::SensorFault { kind },
+        );
+        self.count(&event);
+        emit(&FrameBody::Event(event));
+    }
+
+    /// The status now.
+    pub fn status(&self) -> Status {
+        Status {
+            time_s: self.last.time_s,
+            distance_m: self.monitor.distance_m(),
+            speed_m_s: self.last.speed_m_s,
+            samples: self.samples,
+            events: self.events,
+            sensor_faults: self.sensor_faults,
+            estimating: self.monitor.estimate().settled,
+        }
+    }
+
+    fn drain(&mut self, emit: &mut impl FnMut(&FrameBody)) {
+        while let Some(event) = self.monitor.pop_event() {
+            self.count(&event);
+            emit(&FrameBody::Event(event));
+        }
+    }
+
+    fn count(&mut self, event: &Event) {
+        self.events = self.events.saturating_add(1);
+        if matches!(event.kind, EventKind::SensorFault { .. }) {
+            self.sensor_faults = self.sensor_faults.saturating_add(1);
+        }
+    }
+}
+
+/// What one [`SensorLoop::step`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum StepOutcome {
+    /// A sample went to the monitor.
+    Sample,
+    /// The read failed (`kind`); `reinitialised` when the sensor was set up
+    /// again in this step, `Some(false)` when that failed too.
+    Failed {
+        kind: SensorFaultKind,
+        reinitialised: Option<bool>,
+    },
+}
+
+/// The loop's counters (saturating).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct LoopStats {
+    pub samples: u32,
+    pub bus_errors: u32,
+    pub timeouts: u32,
+    pub invalid_frames: u32,
+    pub outages: u32,
+    pub reinits: u32,
+    pub reinit_failures: u32,
+}
+
+/// The sensor side of the loop: see the [module docs](self).
+pub struct SensorLoop<SPI, D> {
+    driver: Adxl355<SPI, D>,
+    /// Consecutive failed reads.
+    failures: u32,
+    stats: LoopStats,
+}
+
+impl<SPI: SpiDevice, D: DelayNs> SensorLoop<SPI, D> {
+    /// The loop over a driver that has been initialised (and self-tested).
+    pub fn new(driver: Adxl355<SPI, D>) -> Self {
+        SensorLoop {
+            driver,
+            failures: 0,
+            stats: LoopStats::default(),
+        }
+    }
+
+    pub fn stats(&self) -> LoopStats {
+        self.stats
+    }
+
+    pub fn driver(&self) -> &Adxl355<SPI, D> {
+        &self.driver
+    }
+
+    /// Reads one sample (waiting for data as the driver's configuration
+    /// says), pushes it, and feeds `watchdog`. A saturated reading is a
+    /// sample like any other (flagged); a failed read is counted, reported
+    /// as the outage's first `sensor_fault` and retried by the next step,
+    /// with a re-initialisation every [`RETRIES_BEFORE_REINIT`] failures.
+    pub fn step(
+        &mut self,
+        reporter: &mut Reporter<'_>,
+        stamps: &mut impl StampSource,
+        watchdog: &mut impl Watchdog,
+        emit: &mut impl FnMut(&FrameBody),
+    ) -> StepOutcome {
+        let read = match self.driver.read_raw() {
+            Ok(raw) => Ok(raw),
+            // Full scale is data, not a fault of the bus: the monitor's
+            // sensor health raises `saturation` from the flag.
+            Err(Adxl355Error::Saturated { sample, .. }) => Ok(sample),
+            Err(Adxl355Error::Stuck { sample, .. }) => Ok(sample),
+            Err(e) => Err(e),
+        };
+        let outcome = match read {
+            Ok(raw) => {
+                self.failures = 0;
+                let sample = sample_of(&raw, self.driver.config(), stamps.stamp());
+                reporter.push(&sample, emit);
+                self.stats.samples = self.stats.samples.saturating_add(1);
+                StepOutcome::Sample
+            }
+            Err(e) => self.failed(&e, reporter, emit),
+        };
+        watchdog.feed();
+        outcome
+    }
+
+    fn failed<E>(
+        &mut self,
+        e: &Adxl355Error<E>,
+        reporter: &mut Reporter<'_>,
+        emit: &mut impl FnMut(&FrameBody),
+    ) -> StepOutcome {
+        let kind = match e {
+            Adxl355Error::NotReady => {
+                self.stats.timeouts = self.stats.timeouts.saturating_add(1);
+                SensorFaultKind::MissingSamples
+            }
+            Adxl355Error::InvalidFrame(_) => {
+                self.stats.invalid_frames = self.stats.invalid_frames.saturating_add(1);
+                SensorFaultKind::BusError
+            }
+            _ => {
+                self.stats.bus_errors = self.stats.bus_errors.saturating_add(1);
+                SensorFaultKind::BusError
+            }
+        };
+        if self.failures == 0 {
+            self.stats.outages = self.stats.outages.saturating_add(1);
+            reporter.driver_fault(kind, emit);
+        }
+        self.failures = self.failures.saturating_add(1);
+        let mut reinitialised = None;
+        if self.failures.is_multiple_of(RETRIES_BEFORE_REINIT) {
+            let ok = self.driver.init().is_ok();
+            self.stats.reinits = self.stats.reinits.saturating_add(1);
+            if !ok {
+                self.stats.reinit_failures = self.stats.reinit_failures.saturating_add(1);
+            }
+            reinitialised = Some(ok);
+        }
+        StepOutcome::Failed {
+            kind,
+            reinitialised,
+        }
+    }
+}
