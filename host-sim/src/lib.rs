@@ -13,6 +13,8 @@ pub mod numeric_csv;
 pub mod output;
 pub mod plot;
 pub mod preset_file;
+pub mod record_cmd;
+pub mod replay_cmd;
 pub mod rerun_cmd;
 pub mod sensor_model;
 pub mod sim;

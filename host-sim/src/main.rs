@@ -6,8 +6,6 @@ use railmon_sim::modes;
 use railmon_sim::vehicle::{preset_named, VehicleArgs};
 use std::process::ExitCode;
 
-mod record_cmd;
-
 #[derive(Parser)]
 #[command(
     name = "railmon",
@@ -48,7 +46,9 @@ enum Command {
     /// Decode the monitor's frames from a byte file: one JSON line per good frame.
     Decode(railmon_sim::decode_cmd::DecodeArgs),
     /// Record what the ADXL355 on bogie 1 returns over a scenario: its raw data registers, speed and time, for the firmware's replay.
-    Record(Box<record_cmd::RecordArgs>),
+    Record(Box<railmon_sim::record_cmd::RecordArgs>),
+    /// The sensor board's loop on a recording, on the host: the telemetry frames the firmware must emit from it.
+    Replay(railmon_sim::replay_cmd::ReplayArgs),
 }
 
 #[derive(Args)]
@@ -117,7 +117,8 @@ fn main() -> ExitCode {
         Some(Command::Comfort(args)) => railmon_sim::comfort_cmd::run_comfort(args),
         Some(Command::Monitor(args)) => railmon_sim::monitor_cmd::run_cmd(args),
         Some(Command::Decode(args)) => railmon_sim::decode_cmd::run(args),
-        Some(Command::Record(args)) => record_cmd::run(args),
+        Some(Command::Record(args)) => railmon_sim::record_cmd::run(args),
+        Some(Command::Replay(args)) => railmon_sim::replay_cmd::run(args),
         None => railmon_sim::main_job::run(&railmon_sim::main_job::default_out()),
     };
     match result {

@@ -1,5 +1,5 @@
 //! `railmon record`: a scenario run as `railmon simulate` runs it, read by
-//! the simulated ADXL355 on bogie 1 ([`railmon_sim::sensor_model`]), and
+//! the simulated ADXL355 on bogie 1 ([`crate::sensor_model`]), and
 //! written as the sensor recording the firmware replays: per sample, the 9
 //! raw data-register bytes the part would return, the speed and the time.
 //!
@@ -12,6 +12,13 @@
 //! bias is drawn from `--seed` and its noise from `--seed + 1` (two
 //! independent streams).
 
+use crate::error::{Failure, InputError};
+use crate::output::{print_stdout, write_file};
+use crate::sensor_model::{samples, Adxl355, Mounting as LeverArm, Range, SensorModel};
+use crate::sim::speed::Speed;
+use crate::sim::{check_dt, default_dt, run_length, run_linear, RunSpec, Stop, TrackRail};
+use crate::simulate_cmd::load_track;
+use crate::track::TrackProfile;
 use clap::Args;
 use railmon_core::model::Model;
 use railmon_core::sample::Sample;
@@ -21,13 +28,6 @@ use railmon_firmware::adxl355::{
     RAW_MIN,
 };
 use railmon_firmware::recording::{encode_frame, sensor_codes, Header, Record};
-use railmon_sim::error::{Failure, InputError};
-use railmon_sim::output::{print_stdout, write_file};
-use railmon_sim::sensor_model::{samples, Adxl355, Mounting as LeverArm, Range, SensorModel};
-use railmon_sim::sim::speed::Speed;
-use railmon_sim::sim::{check_dt, default_dt, run_length, run_linear, RunSpec, Stop, TrackRail};
-use railmon_sim::simulate_cmd::load_track;
-use railmon_sim::track::TrackProfile;
 use std::path::PathBuf;
 
 /// The most samples one recording holds: 2 million (33 min at 1 kHz; the
@@ -49,7 +49,7 @@ pub struct RecordArgs {
     #[arg(long, value_name = "KMH")]
     pub speed: f64,
     #[command(flatten)]
-    pub vehicle: railmon_sim::vehicle::VehicleArgs,
+    pub vehicle: crate::vehicle::VehicleArgs,
     /// Stop after wheelset 1 has travelled this far, m (default: until the
     /// last wheelset has left the track).
     #[arg(long, value_name = "M", conflicts_with = "duration")]
@@ -63,8 +63,9 @@ pub struct RecordArgs {
     /// Output data rate, Hz: 4000 / 2^n, n = 0..10 (4000, 2000, 1000, ... 3.906).
     #[arg(long, value_name = "HZ", default_value_t = 1000.0)]
     pub odr: f64,
-    /// Measurement range, ±g: 2, 4 or 8.
-    #[arg(long, value_name = "G", default_value_t = 2)]
+    /// Measurement range, ±g: 2, 4 or 8 (default: the board's, 8; see
+    /// `railmon_firmware::board_config::RANGE_G`).
+    #[arg(long, value_name = "G", default_value_t = railmon_firmware::board_config::RANGE_G)]
     pub range: u32,
     /// How the sensor sits: the signed sensor axis that vehicle x, y and z
     /// are read from, e.g. `-y,+x,+z` (sensor turned 90° about z).
@@ -208,8 +209,8 @@ pub fn record(args: &RecordArgs) -> Result<Recorded, Failure> {
     let (vehicle, kind) = args.vehicle.resolve()?;
     let (track, _) = load_track(args.track.as_ref(), args.synthetic.as_deref())?;
     let part = Adxl355::typical(model_range, odr_hz(odr), args.seed);
-    let any = railmon_sim::vehicle::AnyModel::build(kind, &vehicle)?;
-    let samples = railmon_sim::with_model!(&any, |m, N, W, S, U| {
+    let any = crate::vehicle::AnyModel::build(kind, &vehicle)?;
+    let samples = crate::with_model!(&any, |m, N, W, S, U| {
         sensor_samples::<N, W, S, U>(m, &track, speed, stop, &part, args)
     })?;
     let records = to_records(&samples, range, &mounting)?;

@@ -41,7 +41,7 @@ fn writes_a_recording_of_the_scenario() {
     let rec = Recording::parse(&bytes).unwrap();
     let h = rec.header();
     assert_eq!(h.odr, OutputDataRate::Hz1000);
-    assert_eq!(h.range, Range::G2);
+    assert_eq!(h.range, Range::G8, "the board's range");
     assert_eq!(
         h.mounting,
         Mounting::new(SignedAxis::MinusY, SignedAxis::PlusX, SignedAxis::PlusZ).unwrap()

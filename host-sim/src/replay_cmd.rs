@@ -1,0 +1,182 @@
+//! `railmon replay RECORDING --frames FILE`: the sensor board's loop on the
+//! host, on a `railmon record` recording. It computes the board's monitor
+//! design here (`MonitorDesign::new` on `railmon_firmware::board_config`,
+//! which the firmware bakes into flash at build time), drives the firmware
+//! library's own `board_loop::Reporter` with each record's sample
+//! (`Record::sample`: the driver's arithmetic) and writes the telemetry
+//! frames the board would send. The QEMU board (`cargo qemu -- ...`) must
+//! emit exactly these bytes from the same recording.
+//!
+//! With `--fault`, the samples come the board's way instead: the firmware's
+//! replayed ADXL355 (`replay::ReplaySpi`) with the faults injected, read by
+//! its driver inside `board_loop::SensorLoop`, bus errors, retries and
+//! re-initialisations included.
+
+use crate::error::{Failure, InputError};
+use clap::Args;
+use railmon_core::frame::FrameBody;
+use railmon_core::monitor::MonitorDesign;
+use railmon_firmware::adxl355::{Adxl355, Config, OutputDataRate, Range, SelfTestConfig};
+use railmon_firmware::board_config;
+use railmon_firmware::board_loop::{NoWatchdog, Reporter, SensorLoop};
+use railmon_firmware::recording::{Header, Recording};
+use railmon_firmware::replay::{Fault, NoDelay, ReplaySpi, ReplayStamps};
+use railmon_firmware::replay_args::parse_fault;
+use railmon_firmware::telemetry::Telemetry;
+use std::path::PathBuf;
+
+/// Options of `railmon replay`.
+#[derive(Args, Debug, Clone)]
+pub struct ReplayArgs {
+    /// The recording (`railmon record --out FILE`), 1000 Hz, ±8 g.
+    #[arg(value_name = "RECORDING")]
+    pub recording: PathBuf,
+    /// Write the telemetry frames here (COBS, 0x00-delimited; `railmon
+    /// decode FILE` reads them).
+    #[arg(long, value_name = "FILE")]
+    pub frames: Option<PathBuf>,
+    /// A replay fault, as the QEMU board takes it: `bus@R+T` (T SPI
+    /// transactions fail from record R), `stuck@R+N`, `saturation@R+N`,
+    /// `missing@R+N` (N records). Repeatable.
+    #[arg(long = "fault", value_name = "KIND@R+N")]
+    pub faults: Vec<String>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What a replay produced.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ReplaySummary {
+    pub records: u32,
+    pub samples: u32,
+    pub frames: u32,
+    pub frame_bytes: usize,
+    pub events: u32,
+    pub sensor_faults: u32,
+}
+
+/// The board's range as the driver's type.
+fn board_range() -> Range {
+    match board_config::RANGE_G {
+        2 => Range::G2,
+        4 => Range::G4,
+        _ => Range::G8,
+    }
+}
+
+/// Refuses a recording the board would refuse.
+pub fn check_header(path: &std::path::Path, h: &Header) -> Result<(), InputError> {
+    if h.odr != OutputDataRate::Hz1000 || h.range != board_range() {
+        return Err(InputError::new(
+            path,
+            None,
+            Some("header"),
+            format!(
+                "recorded at {:?}, {:?}; the board runs 1000 Hz, ±{g} g \
+                 (railmon record --odr 1000 --range {g})",
+                h.odr,
+                h.range,
+                g = board_config::RANGE_G
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Replays `bytes` (a recording read from `path`); returns the frames and
+/// the summary.
+pub fn replay(
+    path: &std::path::Path,
+    bytes: &[u8],
+    faults: &[Fault],
+) -> Result<(Vec<u8>, ReplaySummary), Failure> {
+    let recording =
+        Recording::parse(bytes).map_err(|e| InputError::new(path, None, None, e.to_string()))?;
+    let header = *recording.header();
+    check_header(path, &header)?;
+    let design = MonitorDesign::new(&board_config::monitor_config())
+        .map_err(|e| Failure::Other(format!("the board's monitor design: {e}")))?;
+    let mut reporter =
+        Reporter::new(&design).map_err(|e| Failure::Other(format!("the monitor: {e}")))?;
+    let mut telemetry = Telemetry::new(Vec::new(), Some(1));
+    let mut emit = |body: &FrameBody| {
+        // Writing to a Vec cannot fail.
+        let _ = telemetry.send(body);
+    };
+    let mut samples = 0u32;
+    if faults.is_empty() {
+        for record in recording.iter() {
+            reporter.push(&record.sample(&header), &mut emit);
+            samples += 1;
+        }
+    } else {
+        let spi = ReplaySpi::new(recording)
+            .with_faults(faults)
+            .map_err(|e| InputError::option("--fault", e.to_string()))?;
+        let config =
+            Config::new(board_range(), OutputDataRate::Hz1000).with_mounting(header.mounting);
+        let mut driver = Adxl355::new(&spi, NoDelay, config);
+        driver
+            .init()
+            .and_then(|_| driver.self_test(&SelfTestConfig::default()))
+            .map_err(|e| Failure::Other(format!("the replayed ADXL355: {e}")))?;
+        spi.start();
+        let mut sensor = SensorLoop::new(driver);
+        let mut stamps = ReplayStamps(&spi);
+        while !spi.finished() {
+            sensor.step(&mut reporter, &mut stamps, &mut NoWatchdog, &mut emit);
+        }
+        samples = sensor.stats().samples;
+    }
+    let status = reporter.status();
+    emit(&FrameBody::Status(status));
+    let stats = telemetry.stats();
+    let frames = telemetry.release();
+    let summary = ReplaySummary {
+        records: header.records,
+        samples,
+        frames: stats.frames_sent,
+        frame_bytes: frames.len(),
+        events: status.events,
+        sensor_faults: status.sensor_faults,
+    };
+    Ok((frames, summary))
+}
+
+pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
+    let path = &args.recording;
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
+    let faults = args
+        .faults
+        .iter()
+        .map(|f| {
+            parse_fault(f).ok_or_else(|| {
+                InputError::option(
+                    "--fault",
+                    format!("'{f}': expected bus@R+T, stuck@R+N, saturation@R+N or missing@R+N"),
+                )
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let (frames, summary) = replay(path, &bytes, &faults)?;
+    if let Some(out) = &args.frames {
+        crate::output::write_file(out, |w| w.write_all(&frames))?;
+    }
+    let text = if args.json {
+        serde_json::to_string_pretty(&summary).map_err(|e| Failure::Other(format!("JSON: {e}")))?
+    } else {
+        format!(
+            "replayed {} records of {}: {} samples, {} events ({} sensor faults), {} frames, {} bytes",
+            summary.records,
+            path.display(),
+            summary.samples,
+            summary.events,
+            summary.sensor_faults,
+            summary.frames,
+            summary.frame_bytes
+        )
+    };
+    crate::output::print_stdout(&(text + "\n"))
+}
