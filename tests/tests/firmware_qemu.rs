@@ -2,143 +2,24 @@
 //! thumbv7em-none-eabihf, boots them on `qemu-system-arm -machine mps2-an386`
 //! and checks what they print and how QEMU exits.
 //!
-//! - `qemu` must exit 0 and print the AALRT half car's modes, which must agree
-//!   with this host's own railmon-core computation.
-//! - `qemu-panic` and `qemu-fault` must exit non-zero and say why, so a crash
-//!   can never pass as success.
+//! - `qemu-modes` must exit 0 and print the AALRT half car's modes, which
+//!   must agree with this host's own railmon-core computation.
+//! - `qemu-panic`, `qemu-fault` and `qemu-hang` (the watchdog) must exit
+//!   non-zero and say why, so a crash or a hang can never pass as success.
+//! - `qemu`, the sensor board on a replayed ADXL355, is in
+//!   `firmware_replay.rs`.
 //!
 //! Needs `qemu-system-arm` (Debian/Ubuntu: `apt-get install -y qemu-system-arm`)
 //! and the `thumbv7em-none-eabihf` rustup target; without them these tests
 //! fail, saying so, rather than skip.
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
-use std::process::{Command, ExitStatus, Stdio};
-use std::sync::OnceLock;
-use std::thread;
-use std::time::{Duration, Instant};
-
 use railmon_core::modal::analyse;
 use railmon_core::model::half12;
 use railmon_core::presets::AALRT;
+use railmon_tests::qemu::run_on_qemu;
 
-const TARGET: &str = "thumbv7em-none-eabihf";
-const QEMU: &str = "qemu-system-arm";
-/// How long one QEMU run may take before it is killed.
-const QEMU_TIMEOUT: Duration = Duration::from_secs(120);
 /// Relative tolerance between firmware and host frequencies.
 const REL_TOL: f64 = 1e-6;
-
-fn workspace_root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .parent()
-        .expect("tests/ sits in the workspace")
-        .to_path_buf()
-}
-
-/// Builds the firmware binaries once per test process, in a target dir of
-/// their own (the outer `cargo test` holds the lock on the usual one), and
-/// returns the directory holding the ELFs.
-fn firmware_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        let root = workspace_root();
-        let target_dir = root.join("target").join("qemu-test");
-        let out = Command::new(env!("CARGO"))
-            .current_dir(&root)
-            .env("CARGO_TARGET_DIR", &target_dir)
-            .args(["build", "-p", "railmon-firmware", "--release", "--target"])
-            .arg(TARGET)
-            .args([
-                "--bin",
-                "qemu",
-                "--bin",
-                "qemu-panic",
-                "--bin",
-                "qemu-fault",
-            ])
-            .stdin(Stdio::null())
-            .output()
-            .expect("run cargo to build the firmware");
-        assert!(
-            out.status.success(),
-            "building the firmware for {TARGET} failed ({}); is the target \
-             installed (`rustup target add {TARGET}`)?\n{}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr)
-        );
-        target_dir.join(TARGET).join("release")
-    })
-}
-
-fn require_qemu() {
-    match Command::new(QEMU)
-        .arg("--version")
-        .stdin(Stdio::null())
-        .output()
-    {
-        Ok(out) if out.status.success() => {}
-        Ok(out) => panic!("`{QEMU} --version` failed: {}", out.status),
-        Err(e) => panic!(
-            "{QEMU} is needed to run the firmware tests but could not be run ({e}); \
-             install it, e.g. `apt-get install -y qemu-system-arm` (Debian/Ubuntu), \
-             or run `bash .ci/run`, which installs it"
-        ),
-    }
-}
-
-struct Run {
-    status: ExitStatus,
-    stdout: String,
-    stderr: String,
-}
-
-/// Boots firmware binary `bin` on QEMU's mps2-an386 with semihosting, as the
-/// `.cargo/config.toml` runner does; kills it after [`QEMU_TIMEOUT`].
-fn run_on_qemu(bin: &str) -> Run {
-    require_qemu();
-    let elf = firmware_dir().join(bin);
-    assert!(elf.is_file(), "no firmware ELF at {}", elf.display());
-    let mut child = Command::new(QEMU)
-        .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
-        .args(["-semihosting-config", "enable=on,target=native", "-kernel"])
-        .arg(&elf)
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap_or_else(|e| panic!("start {QEMU}: {e}"));
-    let drain = |mut r: Box<dyn Read + Send>| {
-        thread::spawn(move || {
-            let mut s = String::new();
-            let _ = r.read_to_string(&mut s);
-            s
-        })
-    };
-    let out = drain(Box::new(child.stdout.take().expect("piped stdout")));
-    let err = drain(Box::new(child.stderr.take().expect("piped stderr")));
-    let start = Instant::now();
-    let status = loop {
-        if let Some(status) = child.try_wait().expect("wait for qemu") {
-            break status;
-        }
-        if start.elapsed() > QEMU_TIMEOUT {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!(
-                "{bin} still running on QEMU after {QEMU_TIMEOUT:?}; killed it\nstdout:\n{}\nstderr:\n{}",
-                out.join().unwrap_or_default(),
-                err.join().unwrap_or_default()
-            );
-        }
-        thread::sleep(Duration::from_millis(20));
-    };
-    Run {
-        status,
-        stdout: out.join().expect("stdout reader"),
-        stderr: err.join().expect("stderr reader"),
-    }
-}
 
 /// One `mode N name F Hz ...` line.
 #[derive(Debug)]
@@ -169,7 +50,7 @@ fn close(a: f64, b: f64) -> bool {
 
 #[test]
 fn qemu_firmware_prints_the_hosts_modes_and_exits_0() {
-    let run = run_on_qemu("qemu");
+    let run = run_on_qemu("qemu-modes", &[]);
     let context = format!("stdout:\n{}\nstderr:\n{}", run.stdout, run.stderr);
     assert!(
         run.status.success(),
@@ -234,7 +115,7 @@ fn qemu_firmware_prints_the_hosts_modes_and_exits_0() {
 
 #[test]
 fn qemu_panic_exits_nonzero_with_the_message() {
-    let run = run_on_qemu("qemu-panic");
+    let run = run_on_qemu("qemu-panic", &[]);
     let context = format!("stdout:\n{}\nstderr:\n{}", run.stdout, run.stderr);
     assert!(
         !run.status.success(),
@@ -253,7 +134,7 @@ fn qemu_panic_exits_nonzero_with_the_message() {
 
 #[test]
 fn qemu_hard_fault_exits_nonzero_and_reports_it() {
-    let run = run_on_qemu("qemu-fault");
+    let run = run_on_qemu("qemu-fault", &[]);
     let context = format!("stdout:\n{}\nstderr:\n{}", run.stdout, run.stderr);
     assert!(
         !run.status.success(),
@@ -265,4 +146,13 @@ fn qemu_hard_fault_exits_nonzero_and_reports_it() {
         "{context}"
     );
     assert!(run.stderr.contains("HardFault at pc"), "{context}");
+}
+
+#[test]
+fn qemu_hang_is_ended_by_the_watchdog_with_a_failure() {
+    let run = run_on_qemu("qemu-hang", &[]);
+    let context = run.context();
+    assert!(!run.status.success(), "a hung firmware exited 0\n{context}");
+    assert!(run.stdout.contains("qemu-hang: about to hang"), "{context}");
+    assert!(run.stderr.contains("watchdog expired"), "{context}");
 }

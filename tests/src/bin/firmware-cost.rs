@@ -1,0 +1,212 @@
+//! `cargo firmware-cost [--json]`: what the sensor board's firmware costs,
+//! measured, and checked against its budgets (exit status 1 when one is
+//! exceeded; CI runs this).
+//!
+//! - Flash and static RAM: from the section headers of the `qemu` ELF
+//!   (the `firmware` profile, thumbv7em-none-eabihf, as the tests build it): flash is everything loaded below
+//!   0x2000_0000 (vector table, code, read-only data with the baked monitor
+//!   design) plus the initial values of `.data`; static RAM is what lies in
+//!   memory.x's RAM region (`.data`, `.bss`, `.uninit`). The REPLAY and
+//!   LOGFLASH regions stand in for the sensor and the flash chip and are
+//!   reported apart.
+//! - Instructions: the firmware replays the committed AALRT recording on
+//!   QEMU with `-icount` (instructions drive the virtual clock, so counts
+//!   repeat exactly whatever the host is doing), timing every loop step
+//!   with SysTick, which it calibrates against a loop of known length in
+//!   the same run. A step is the whole loop for one sample at 1 kHz: the
+//!   driver's SPI reads (here served by the replayed part, whose emulation
+//!   is counted too), the monitor, telemetry, the event log and the
+//!   watchdog. Run twice: clean, and with injected sensor faults (bus
+//!   errors with re-initialisation, stuck, saturated and missing data).
+//! - Stack: high-water mark by painting, over the whole run.
+//! - Boot: instructions from `main` to the first processed sample (driver
+//!   init and self test, log format, monitor start-up), not counting the
+//!   load of the recording from the host.
+
+use object::{Object, ObjectSection, SectionFlags};
+use railmon_tests::qemu::{cost_figures, firmware_dir, run_elf, workspace_root, ICOUNT};
+use serde_json::json;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Average instructions per sample.
+const BUDGET_INSTRUCTIONS_AVG: u64 = 15_000;
+/// Flash, bytes.
+const BUDGET_FLASH: u64 = 128 * 1024;
+/// Static RAM plus stack, bytes.
+const BUDGET_RAM: u64 = 64 * 1024;
+
+const RAM_START: u64 = 0x2000_0000;
+/// End of memory.x's RAM region (REPLAY starts here).
+const RAM_END: u64 = 0x2008_0000;
+/// Faults of the second run (record indices: 1 ms each).
+const FAULTS: [&str; 4] = [
+    "bus@3000+40",
+    "stuck@5000+300",
+    "saturation@7000+50",
+    "missing@9000+300",
+];
+
+struct Sizes {
+    flash: u64,
+    ram_static: u64,
+    /// Sections outside flash and RAM (the replay buffer, the log's flash).
+    other: Vec<(String, u64)>,
+}
+
+fn sizes(elf: &Path) -> Result<Sizes, String> {
+    let data = std::fs::read(elf).map_err(|e| format!("{}: {e}", elf.display()))?;
+    let file = object::File::parse(&*data).map_err(|e| format!("{}: {e}", elf.display()))?;
+    let mut s = Sizes {
+        flash: 0,
+        ram_static: 0,
+        other: Vec::new(),
+    };
+    for section in file.sections() {
+        let SectionFlags::Elf { sh_flags } = section.flags() else {
+            continue;
+        };
+        if sh_flags & u64::from(object::elf::SHF_ALLOC) == 0 || section.size() == 0 {
+            continue;
+        }
+        let name = section.name().unwrap_or("?").to_string();
+        let (addr, size) = (section.address(), section.size());
+        let loaded = section.kind() != object::SectionKind::UninitializedData;
+        if addr < RAM_START {
+            s.flash += size;
+        } else if addr < RAM_END {
+            s.ram_static += size;
+            // `.data`'s initial values are in flash too.
+            if loaded {
+                s.flash += size;
+            }
+        } else {
+            s.other.push((name, size));
+        }
+    }
+    Ok(s)
+}
+
+fn figure(figures: &[(String, u64)], key: &str) -> Result<u64, String> {
+    figures
+        .iter()
+        .find(|(k, _)| k == key)
+        .map(|&(_, v)| v)
+        .ok_or_else(|| format!("the firmware printed no {key}"))
+}
+
+struct Counts {
+    samples: u64,
+    avg: u64,
+    worst: u64,
+    boot: u64,
+    stack: u64,
+}
+
+fn measure(elf: &Path, faults: &[&str]) -> Result<Counts, String> {
+    let recording = workspace_root().join("firmware/recordings/aalrt-40kmh.rmrec");
+    let recording = recording.to_str().ok_or("non-UTF-8 path")?.to_string();
+    let mut args = vec![recording.as_str(), "--cost"];
+    for f in faults {
+        args.extend(["--fault", f]);
+    }
+    let run = run_elf(elf, &args, Some(ICOUNT));
+    if !run.status.success() {
+        return Err(format!("the firmware failed\n{}", run.context()));
+    }
+    let f = cost_figures(&run.stdout);
+    Ok(Counts {
+        samples: figure(&f, "samples")?,
+        avg: figure(&f, "instructions_per_sample_avg")?,
+        worst: figure(&f, "instructions_per_sample_worst")?,
+        boot: figure(&f, "boot_instructions")?,
+        stack: figure(&f, "stack_bytes")?,
+    })
+}
+
+fn main() -> ExitCode {
+    let json = std::env::args().any(|a| a == "--json");
+    match report(json) {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::FAILURE,
+        Err(e) => {
+            eprintln!("firmware-cost: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Prints the report; `Ok(false)` when a budget is exceeded.
+fn report(json: bool) -> Result<bool, String> {
+    let elf = firmware_dir().join("qemu");
+    let s = sizes(&elf)?;
+    let clean = measure(&elf, &[])?;
+    let faulty = measure(&elf, &FAULTS)?;
+    let stack = clean.stack.max(faulty.stack);
+    let ram = s.ram_static + stack;
+    let avg = clean.avg.max(faulty.avg);
+    let checks = [
+        (
+            "instructions per sample, average",
+            avg,
+            BUDGET_INSTRUCTIONS_AVG,
+        ),
+        ("flash, bytes", s.flash, BUDGET_FLASH),
+        ("RAM (static + stack), bytes", ram, BUDGET_RAM),
+    ];
+    let ok = checks.iter().all(|&(_, v, b)| v <= b);
+    if json {
+        let doc = json!({
+            "flash_bytes": s.flash,
+            "ram_static_bytes": s.ram_static,
+            "stack_high_water_bytes": stack,
+            "ram_bytes": ram,
+            "clean": {"samples": clean.samples, "instructions_per_sample_avg": clean.avg,
+                      "instructions_per_sample_worst": clean.worst, "boot_instructions": clean.boot},
+            "faults": {"samples": faulty.samples, "instructions_per_sample_avg": faulty.avg,
+                       "instructions_per_sample_worst": faulty.worst, "boot_instructions": faulty.boot,
+                       "injected": FAULTS},
+            "budgets": {"instructions_per_sample_avg": BUDGET_INSTRUCTIONS_AVG,
+                        "flash_bytes": BUDGET_FLASH, "ram_bytes": BUDGET_RAM},
+            "within_budget": ok,
+        });
+        println!("{doc:#}");
+    } else {
+        println!("railmon firmware cost (qemu binary, {}):", elf.display());
+        println!("| figure | clean | with faults | budget |");
+        println!("|---|---|---|---|");
+        println!(
+            "| samples replayed | {} | {} | |",
+            clean.samples, faulty.samples
+        );
+        println!(
+            "| instructions per sample, average | {} | {} | {BUDGET_INSTRUCTIONS_AVG} |",
+            clean.avg, faulty.avg
+        );
+        println!(
+            "| instructions per sample, worst | {} | {} | |",
+            clean.worst, faulty.worst
+        );
+        println!(
+            "| boot to first sample, instructions | {} | {} | |",
+            clean.boot, faulty.boot
+        );
+        println!(
+            "| stack high-water, bytes | {} | {} | |",
+            clean.stack, faulty.stack
+        );
+        println!("| static RAM, bytes | {} | | |", s.ram_static);
+        println!("| RAM (static + stack), bytes | {ram} | | {BUDGET_RAM} |");
+        println!("| flash, bytes | {} | | {BUDGET_FLASH} |", s.flash);
+        for (name, size) in &s.other {
+            println!("| {name} (QEMU stand-in, not budgeted), bytes | {size} | | |");
+        }
+        for (what, v, b) in checks {
+            if v > b {
+                println!("OVER BUDGET: {what}: {v} > {b}");
+            }
+        }
+        println!("{}", if ok { "within budget" } else { "over budget" });
+    }
+    Ok(ok)
+}

@@ -1,0 +1,258 @@
+//! The sensor board (`qemu`, railmon-firmware) on QEMU's mps2-an386 against
+//! its host twin (`railmon replay`, railmon-sim) on the same recordings.
+//!
+//! - Two clean scenarios (the committed AALRT recording, and FRA class 5
+//!   track made here with `railmon record`): the telemetry frames the
+//!   firmware writes under QEMU are byte for byte the host's. The host
+//!   designs the monitor itself (f64, `MonitorDesign::new`) and feeds
+//!   `Record::sample`; the firmware runs the design baked at build time and
+//!   reads each sample through its ADXL355 driver from the replayed part.
+//!   Equality holds because both are IEEE-754 single precision with the
+//!   same operations in the same order (no fused multiply-add, libm's
+//!   software functions on both), so it is asserted exactly.
+//! - Injected faults (bus error, stuck data, saturation, missing samples):
+//!   the firmware reports each, keeps running, recovers (track sections
+//!   resume), exits 0, and still matches the host, which runs the same
+//!   replay, driver and loop code.
+//! - The event log read back from (emulated) flash at the end holds every
+//!   event the firmware sent.
+
+use clap::Parser;
+use railmon_core::event::EventKind;
+use railmon_core::frame::{Frame, FrameBody, FrameDecoder};
+use railmon_firmware::replay::Fault;
+use railmon_firmware::replay_args::parse_fault;
+use railmon_sim::record_cmd::{encode, record, RecordArgs};
+use railmon_sim::replay_cmd::replay;
+use railmon_tests::qemu::{run_on_qemu, workspace_root, Run};
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+#[derive(Parser)]
+struct Cli {
+    #[command(flatten)]
+    args: RecordArgs,
+}
+
+fn scratch() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = workspace_root()
+            .join("target")
+            .join("qemu-test")
+            .join("replay");
+        std::fs::create_dir_all(&d).expect("scratch dir");
+        d
+    })
+}
+
+/// FRA class 5 track, 300 m at 40 km/h (27 s), the vertical-10 plant.
+fn fra5_recording() -> &'static Path {
+    static FILE: OnceLock<PathBuf> = OnceLock::new();
+    FILE.get_or_init(|| {
+        let out = scratch().join("fra5-40kmh.rmrec");
+        let cli = Cli::parse_from([
+            "record",
+            "--synthetic",
+            "fra:5,track_length=300,seed=3",
+            "--speed",
+            "40",
+            "--model",
+            "vertical10",
+            "--seed",
+            "3",
+            "--out",
+            out.to_str().expect("UTF-8 path"),
+        ]);
+        let rec = record(&cli.args).expect("railmon record");
+        std::fs::write(&out, encode(&rec.header, &rec.records)).expect("write recording");
+        out
+    })
+}
+
+fn committed_recording() -> PathBuf {
+    workspace_root()
+        .join("firmware")
+        .join("recordings")
+        .join("aalrt-40kmh.rmrec")
+}
+
+fn decode(bytes: &[u8]) -> Vec<Frame> {
+    let mut d = FrameDecoder::new();
+    let frames: Vec<Frame> = d.feed(bytes).map(|f| f.expect("a good frame")).collect();
+    let stats = d.finish();
+    assert_eq!(
+        (stats.corrupted, stats.truncated, stats.lost),
+        (0, 0, 0),
+        "{stats:?}"
+    );
+    frames
+}
+
+/// Runs the board on `recording` with `faults`; returns the run and the
+/// frames it wrote.
+fn board(name: &str, recording: &Path, faults: &[&str]) -> (Run, Vec<u8>) {
+    let frames = scratch().join(format!("{name}.frames"));
+    let _ = std::fs::remove_file(&frames);
+    let mut args = vec![
+        recording.to_str().expect("UTF-8 path"),
+        "--frames",
+        frames.to_str().expect("UTF-8 path"),
+    ];
+    for f in faults {
+        args.extend(["--fault", f]);
+    }
+    let run = run_on_qemu("qemu", &args);
+    assert!(run.status.success(), "{}", run.context());
+    let bytes = std::fs::read(&frames)
+        .unwrap_or_else(|e| panic!("{}: {e}\n{}", frames.display(), run.context()));
+    (run, bytes)
+}
+
+fn host(recording: &Path, faults: &[&str]) -> Vec<u8> {
+    let bytes = std::fs::read(recording).expect("read recording");
+    let faults: Vec<Fault> = faults
+        .iter()
+        .map(|f| parse_fault(f).expect("fault"))
+        .collect();
+    replay(recording, &bytes, &faults)
+        .expect("railmon replay")
+        .0
+}
+
+/// The firmware's `logged SEQ KIND ...` lines, as kinds.
+fn logged_kinds(run: &Run) -> Vec<String> {
+    run.stdout
+        .lines()
+        .filter_map(|l| l.strip_prefix("logged "))
+        .map(|l| l.split_whitespace().nth(1).unwrap_or("").to_string())
+        .collect()
+}
+
+fn event_kinds(frames: &[Frame]) -> Vec<&'static str> {
+    frames
+        .iter()
+        .filter_map(|f| match &f.body {
+            FrameBody::Event(e) => Some(e.kind.name()),
+            FrameBody::Status(_) => None,
+        })
+        .collect()
+}
+
+fn assert_equal_frames(name: &str, qemu: &[u8], host: &[u8]) {
+    if qemu != host {
+        let (q, h) = (decode(qemu), decode(host));
+        let first = q.iter().zip(&h).position(|(a, b)| a != b);
+        panic!(
+            "{name}: the firmware's frames differ from the host's ({} vs {} bytes, \
+             {} vs {} frames); first differing frame {first:?}: {:?} vs {:?}",
+            qemu.len(),
+            host.len(),
+            q.len(),
+            h.len(),
+            first.map(|i| &q[i]),
+            first.map(|i| &h[i])
+        );
+    }
+}
+
+fn check_clean(name: &str, recording: &Path, expect: &[&str]) {
+    let (run, qemu) = board(name, recording, &[]);
+    let host = host(recording, &[]);
+    assert_equal_frames(name, &qemu, &host);
+    let frames = decode(&qemu);
+    let kinds = event_kinds(&frames);
+    for k in expect {
+        assert!(kinds.contains(k), "{name}: no {k} event in {kinds:?}");
+    }
+    assert!(
+        !kinds.contains(&"sensor_fault"),
+        "{name}: a clean recording raised {kinds:?}"
+    );
+    assert_eq!(logged_kinds(&run), kinds, "{name}: the event log read back");
+    assert!(run.stdout.contains("frames_dropped 0"), "{}", run.context());
+}
+
+#[test]
+fn committed_aalrt_recording_gives_the_hosts_frames_byte_for_byte() {
+    check_clean(
+        "aalrt",
+        &committed_recording(),
+        &["filter_reset", "section", "comfort"],
+    );
+}
+
+#[test]
+fn fra5_recording_gives_the_hosts_frames_byte_for_byte() {
+    check_clean(
+        "fra5",
+        fra5_recording(),
+        &["filter_reset", "section", "comfort", "track_alert"],
+    );
+}
+
+#[test]
+fn injected_sensor_faults_are_reported_survived_and_recovered_from() {
+    // Records: 1 ms each. The last fault ends at 14.3 s; the ride goes on
+    // to 27 s.
+    let faults = [
+        "bus@4000+40",
+        "stuck@7000+300",
+        "saturation@10000+50",
+        "missing@14000+300",
+    ];
+    let (run, qemu) = board("faults", fra5_recording(), &faults);
+    assert_equal_frames("faults", &qemu, &host(fra5_recording(), &faults));
+    let frames = decode(&qemu);
+    let faults_seen: Vec<(f64, &'static str)> = frames
+        .iter()
+        .filter_map(|f| match &f.body {
+            FrameBody::Event(e) => match e.kind {
+                EventKind::SensorFault { kind } => Some((e.time_s, kind.name())),
+                _ => None,
+            },
+            FrameBody::Status(_) => None,
+        })
+        .collect();
+    let seen = |kind: &str, from: f64| {
+        faults_seen
+            .iter()
+            .any(|&(t, k)| k == kind && (from..from + 1.0).contains(&t))
+    };
+    let context = format!("{faults_seen:?}\n{}", run.context());
+    assert!(seen("bus_error", 3.9), "bus error not reported\n{context}");
+    assert!(seen("stuck", 7.0), "stuck data not reported\n{context}");
+    assert!(
+        seen("saturation", 10.0),
+        "saturation not reported\n{context}"
+    );
+    assert!(
+        seen("missing_samples", 14.0) || seen("time_gap", 14.0),
+        "missing samples not reported\n{context}"
+    );
+    let reinits: u32 = run
+        .stdout
+        .split_whitespace()
+        .skip_while(|w| *w != "reinits")
+        .nth(1)
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    assert!(reinits >= 1, "the sensor was not re-initialised\n{context}");
+    // Recovered: the track analysis goes on after the last fault.
+    let sections_after = frames
+        .iter()
+        .filter(|f| {
+            matches!(&f.body, FrameBody::Event(e)
+                if matches!(e.kind, EventKind::Section { .. }) && e.time_s > 20.0)
+        })
+        .count();
+    assert!(
+        sections_after >= 2,
+        "no track sections after recovery\n{context}"
+    );
+    let last = frames.last().expect("frames");
+    match &last.body {
+        FrameBody::Status(s) => assert!(s.estimating, "not estimating at the end: {s:?}"),
+        other => panic!("the last frame is not the final status: {other:?}"),
+    }
+}
