@@ -1,46 +1,61 @@
 //! railmon's sensor board on real hardware: a NUCLEO-F411RE (STM32F411RE,
-//! Cortex-M4F, 512 KiB flash, 128 KiB RAM) with an ADXL355 on SPI1 and the
-//! telemetry on USART2, which the board's ST-LINK carries to the host as a
-//! USB virtual COM port. Chosen because its on-board ST-LINK/V2-1 flashes
-//! and debugs it with `probe-rs` over one USB cable, and its Arduino header
-//! has SPI1 and a spare UART for the vehicle's speed message. Wiring and
-//! flashing: README, "Real board".
+//! Cortex-M4F, 512 KiB flash, 128 KiB RAM) with an ADXL355 on SPI1, the
+//! telemetry on USART2 (which the board's ST-LINK carries to the host as a
+//! USB virtual COM port) and the TCMS speed message on USART1. Chosen
+//! because its on-board ST-LINK/V2-1 flashes and debugs it with `probe-rs`
+//! over one USB cable, and its Arduino header has SPI1 and a spare UART.
+//! Wiring and flashing: README, "Real board".
 //!
 //! Start-up: clocks (HSE 8 MHz from the ST-LINK's MCO, bypass; SYSCLK
-//! 84 MHz), the independent watchdog (IWDG, 500 ms), SPI1 (mode 0, 5 MHz;
-//! the ADXL355 takes up to 10 MHz), USART2 (115 200 baud, 8N1), then the
-//! ADXL355 driver's `init` and self test, retried until they pass (the
-//! watchdog is fed between tries, so a board whose sensor never answers
-//! keeps reporting it rather than resetting in a loop).
+//! 84 MHz), the independent watchdog, SPI1 (mode 0, 5 MHz; the ADXL355
+//! takes up to 10 MHz), USART2 (115 200 baud, 8N1), USART1 RX (9600 baud),
+//! the event log in flash sectors 6 and 7, then the ADXL355 driver's `init`
+//! and self test, retried until they pass (the watchdog is fed between
+//! tries, so a board whose sensor never answers keeps reporting it rather
+//! than resetting in a loop).
 //!
-//! The loop reads a sample at the sensor's data rate (1 kHz, DATA_RDY
-//! polled), hands it to [`process_sample`], where the monitor is to be
-//! plugged in (`Monitor::push`, not written yet: today it only counts), and
-//! sends a `Status` frame once a second. A sensor error becomes a
-//! `sensor_fault` event frame and a re-initialisation. No path in the loop
-//! panics; a panic anywhere else stops feeding the watchdog, which resets
-//! the chip.
+//! The loop is the firmware library's (`board_loop`, the same code the QEMU
+//! board and the host's `railmon replay` run): read a sample at the
+//! sensor's 1 kHz (DATA_RDY polled), push it to the core monitor on the
+//! design baked at build time, send every event and a status each second
+//! as telemetry frames, append every event to the flash log, log it over
+//! defmt (RTT), feed the watchdog. A sensor error becomes a `sensor_fault`
+//! event and retries with re-initialisation. No path in the loop panics;
+//! a panic anywhere stops feeding the watchdog, which resets the chip.
 //!
-//! Not yet on this board: the speed message (USART1 RX on PA10, parsed by
-//! `railmon_firmware::speed::SerialSpeed`), the flash event log, the
-//! monitor itself.
+//! Timing: each sample is stamped 1 ms after the previous one (the
+//! ADXL355's own clock paces the data), re-synchronised to the cycle
+//! counter whenever the two disagree by more than half a period, so a real
+//! gap (a bus outage, a flash erase) shows as one.
+//!
+//! The flash log's price: STM32F411 sectors 6 and 7 are 128 KiB, and
+//! erasing one stalls the CPU for 1-2 s (datasheet DS10314, t_ERASE128KB).
+//! That happens when the log moves to the other sector, about every 1 500
+//! events; the watchdog period is set to survive it, and the monitor sees
+//! and reports the gap.
 #![cfg_attr(target_os = "none", no_std, no_main)]
 
 #[cfg(target_os = "none")]
 mod board {
     use core::panic::PanicInfo;
 
+    use cortex_m::peripheral::DWT;
     use cortex_m_rt::entry;
+    use defmt_rtt as _;
     use embedded_hal::delay::DelayNs;
     use embedded_hal_bus::spi::ExclusiveDevice;
-    use railmon_core::event::{Event, SensorFaultKind};
-    use railmon_core::frame::Status;
-    use railmon_core::sample::{Sample, Validity};
+    use railmon_core::frame::{FrameBody, FrameEncoder, MAX_FRAME_LEN};
     use railmon_firmware::adxl355::{
-        Acceleration, Adxl355, Adxl355Error, Config, OutputDataRate, Range, SelfTestConfig,
+        Adxl355, Config, Mounting, OutputDataRate, Range, SelfTestConfig,
     };
+    use railmon_firmware::board_config;
+    use railmon_firmware::board_loop::{Reporter, SensorLoop, Stamp, StampSource, Watchdog};
+    use railmon_firmware::design::DESIGN;
+    use railmon_firmware::event_log::{BlockingFlash, EventLog};
+    use railmon_firmware::speed::{SerialSpeed, SpeedSource};
     use railmon_firmware::telemetry::Telemetry;
     use stm32f4xx_hal::{
+        flash::{FlashExt, LockedFlash},
         pac,
         prelude::*,
         rcc::Config as RccConfig,
@@ -49,12 +64,22 @@ mod board {
         watchdog::IndependentWatchdog,
     };
 
-    /// Samples per second (the ADXL355's data rate).
+    /// Core clock, Hz.
+    const SYSCLK_HZ: u32 = 84_000_000;
+    /// The sensor's data rate.
     const ODR: OutputDataRate = OutputDataRate::Hz1000;
-    /// A status frame every this many samples (1 s).
-    const STATUS_EVERY: u32 = 1000;
-    /// The independent watchdog's period, ms.
-    const WATCHDOG_MS: u32 = 500;
+    /// How the sensor sits on the bogie frame: its axes are the vehicle's
+    /// (x forward, y left, z up). Change for another mounting.
+    const MOUNTING: Mounting = Mounting::IDENTITY;
+    /// The independent watchdog's period, ms: longer than a 128 KiB sector
+    /// erase (2 s at most).
+    const WATCHDOG_MS: u32 = 4_000;
+    /// The event log: flash sectors 6 and 7 (offsets from 0x0800_0000; the
+    /// program stays below 256 KiB, see memory.x).
+    const LOG_RANGE: core::ops::Range<u32> = 0x4_0000..0x8_0000;
+    /// Speed-line bytes read per loop step at most (9600 baud brings about
+    /// one per millisecond).
+    const SPEED_BYTES_PER_STEP: usize = 16;
     /// Spins of [`UartPort::write`] waiting for the transmitter (one byte at
     /// 115 200 baud is 87 µs, ~7 300 cycles at 84 MHz; a few spins each).
     const TX_SPINS: u32 = 20_000;
@@ -88,19 +113,90 @@ mod board {
         }
     }
 
-    /// Where the monitor goes: `Monitor::push(sample)` and the draining of
-    /// its events to telemetry belong here. Until the core monitor exists,
-    /// this only counts the samples it is given; it invents nothing.
-    fn process_sample(sample: &Sample, processed: &mut u32) {
-        let _ = sample;
-        *processed = processed.wrapping_add(1);
+    /// The cycle counter, extended to 64 bits (read at least every 51 s:
+    /// the loop reads it every sample).
+    struct Clock {
+        last: u32,
+        high: u64,
+    }
+
+    impl Clock {
+        fn now_cycles(&mut self) -> u64 {
+            let c = DWT::cycle_count();
+            if c < self.last {
+                self.high += 1 << 32;
+            }
+            self.last = c;
+            self.high | u64::from(c)
+        }
+
+        fn now_s(&mut self) -> f64 {
+            self.now_cycles() as f64 / f64::from(SYSCLK_HZ)
+        }
+    }
+
+    /// Sample times (see the module docs) and the speed line.
+    struct BoardStamps<R> {
+        clock: Clock,
+        last_s: Option<f64>,
+        speed: SerialSpeed,
+        rx: R,
+        speed_line_errors: u32,
+    }
+
+    impl<R: embedded_hal_nb::serial::Read<u8>> BoardStamps<R> {
+        /// Takes what the speed line has, boundedly.
+        fn poll_speed(&mut self) {
+            let now_ms = (self.clock.now_s() * 1e3) as u64;
+            for _ in 0..SPEED_BYTES_PER_STEP {
+                match self.rx.read() {
+                    Ok(b) => {
+                        self.speed.push(b, now_ms);
+                    }
+                    Err(nb::Error::WouldBlock) => break,
+                    Err(nb::Error::Other(_)) => {
+                        // Overrun or framing: the line's parser resyncs at
+                        // the next `$`.
+                        self.speed_line_errors = self.speed_line_errors.wrapping_add(1);
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    impl<R> StampSource for BoardStamps<R> {
+        fn stamp(&mut self) -> Stamp {
+            let period = 1.0 / f64::from(ODR.hz());
+            let now = self.clock.now_s();
+            let time_s = match self.last_s {
+                Some(last) if (now - (last + period)).abs() <= 0.5 * period => last + period,
+                _ => now,
+            };
+            self.last_s = Some(time_s);
+            let reading = self.speed.speed_at((now * 1e3) as u64);
+            Stamp {
+                time_s,
+                speed_m_s: reading.speed_m_s().unwrap_or(f32::NAN),
+                speed_unknown: reading.is_unknown(),
+            }
+        }
+    }
+
+    struct Iwdg(IndependentWatchdog);
+
+    impl Watchdog for Iwdg {
+        fn feed(&mut self) {
+            self.0.feed();
+        }
     }
 
     #[entry]
     fn main() -> ! {
         // Both exist exactly once at reset; if not, the watchdog (not yet
         // started) cannot help, so park and let a debugger see it.
-        let (Some(dp), Some(cp)) = (pac::Peripherals::take(), cortex_m::Peripherals::take()) else {
+        let (Some(dp), Some(mut cp)) = (pac::Peripherals::take(), cortex_m::Peripherals::take())
+        else {
             loop {
                 cortex_m::asm::wfi();
             }
@@ -108,10 +204,12 @@ mod board {
         let mut rcc = dp.RCC.freeze(
             RccConfig::hse(8.MHz())
                 .bypass_hse_oscillator()
-                .sysclk(84.MHz()),
+                .sysclk(SYSCLK_HZ.Hz()),
         );
-        let mut watchdog = IndependentWatchdog::new(dp.IWDG);
-        watchdog.start(WATCHDOG_MS.millis());
+        let mut watchdog = Iwdg(IndependentWatchdog::new(dp.IWDG));
+        watchdog.0.start(WATCHDOG_MS.millis());
+        cp.DCB.enable_trace();
+        cp.DWT.enable_cycle_counter();
 
         let gpioa = dp.GPIOA.split(&mut rcc);
         let gpiob = dp.GPIOB.split(&mut rcc);
@@ -155,7 +253,15 @@ mod board {
             serial::Config::default().baudrate(115_200.bps()),
             &mut rcc,
         );
-        let Ok(uart) = uart else {
+        // USART1 RX PA10 (D2): the TCMS speed message, 9600 baud 8N1.
+        let speed_rx = Serial::<pac::USART1, u8>::rx(
+            dp.USART1,
+            gpioa.pa10.into_alternate(),
+            serial::Config::default().baudrate(9_600.bps()),
+            &mut rcc,
+        );
+        let (Ok(uart), Ok(speed_rx)) = (uart, speed_rx) else {
+            defmt::error!("serial ports refused their configuration");
             loop {
                 cortex_m::asm::wfi();
             }
@@ -163,62 +269,66 @@ mod board {
         let (tx, _rx) = uart.split();
         let mut telemetry = Telemetry::new(UartPort { tx }, Some(1));
 
-        let config = Config::new(Range::G2, ODR);
-        let mut sensor = Adxl355::new(spi, SpiDelay, config);
-        start_sensor(&mut sensor, &mut telemetry, &mut watchdog, &mut delay, 0.0);
+        // Open the log where the last run left it; start afresh only if
+        // the sectors hold something else (first boot after flashing). The
+        // flash stays unlocked for the log from here on.
+        let mut flash = LockedFlash::new(dp.FLASH);
+        let readable = EventLog::new(BlockingFlash(flash.unlocked()), LOG_RANGE).is_ok();
+        let mut log = if readable {
+            EventLog::new(BlockingFlash(flash.unlocked()), LOG_RANGE).ok()
+        } else {
+            defmt::warn!("event log unreadable: formatting it");
+            EventLog::format(BlockingFlash(flash.unlocked()), LOG_RANGE).ok()
+        };
+        if let Some(l) = &log {
+            defmt::info!(
+                "event log: {} events kept, {} dropped so far",
+                l.len(),
+                l.dropped()
+            );
+        }
 
-        let dt = 1.0 / f64::from(ODR.hz());
-        // `samples` counts up to the next status frame.
-        let (mut time_s, mut samples, mut processed, mut faults) = (0.0f64, 0u32, 0u32, 0u32);
-        loop {
-            watchdog.feed();
-            match sensor.read() {
-                Ok(a) => {
-                    let sample = to_sample(time_s, a, Validity::OK);
-                    process_sample(&sample, &mut processed);
-                }
-                Err(e) => {
-                    faults = faults.wrapping_add(1);
-                    let kind = fault_kind(&e);
-                    let _ = telemetry.send_event(&Event::new(
-                        time_s,
-                        0.0,
-                        railmon_core::event::EventKind::SensorFault { kind },
-                    ));
-                    let missing = Validity {
-                        missing: true,
-                        saturated: kind == SensorFaultKind::Saturation,
-                        ..Validity::OK
-                    };
-                    process_sample(
-                        &to_sample(time_s, Acceleration::default(), missing),
-                        &mut processed,
-                    );
-                    if kind == SensorFaultKind::BusError || matches!(e, Adxl355Error::NotReady) {
-                        start_sensor(
-                            &mut sensor,
-                            &mut telemetry,
-                            &mut watchdog,
-                            &mut delay,
-                            time_s,
-                        );
+        let range = match board_config::RANGE_G {
+            2 => Range::G2,
+            4 => Range::G4,
+            _ => Range::G8,
+        };
+        let config = Config::new(range, ODR).with_mounting(MOUNTING);
+        let mut sensor = Adxl355::new(spi, SpiDelay, config);
+        start_sensor(&mut sensor, &mut watchdog, &mut delay);
+
+        let Ok(mut reporter) = Reporter::new(&DESIGN) else {
+            // The build script designed it from the same configuration.
+            defmt::error!("the monitor refuses the baked design");
+            loop {
+                cortex_m::asm::wfi();
+            }
+        };
+        let mut stamps = BoardStamps {
+            clock: Clock { last: 0, high: 0 },
+            last_s: None,
+            speed: SerialSpeed::default(),
+            rx: speed_rx,
+            speed_line_errors: 0,
+        };
+        let mut log_encoder = FrameEncoder::new(Some(1));
+        let mut emit = |body: &FrameBody| {
+            // Telemetry counts its own failures; the loop goes on.
+            let _ = telemetry.send(body);
+            if let FrameBody::Event(e) = body {
+                defmt::info!("event {} at {} s", e.kind.name(), e.time_s);
+                let mut buf = [0u8; MAX_FRAME_LEN];
+                if let (Some(log), Ok(frame)) = (log.as_mut(), log_encoder.encode(body, &mut buf)) {
+                    if log.append(frame).is_err() {
+                        defmt::warn!("event log append failed");
                     }
                 }
             }
-            time_s += dt;
-            samples += 1;
-            if samples >= STATUS_EVERY {
-                samples = 0;
-                let _ = telemetry.send_status(&Status {
-                    time_s,
-                    distance_m: 0.0,
-                    speed_m_s: 0.0,
-                    samples: processed,
-                    events: 0,
-                    sensor_faults: faults,
-                    estimating: false,
-                });
-            }
+        };
+        let mut sensor = SensorLoop::new(sensor);
+        loop {
+            stamps.poll_speed();
+            sensor.step(&mut reporter, &mut stamps, &mut watchdog, &mut emit);
         }
     }
 
@@ -229,57 +339,27 @@ mod board {
     impl DelayNs for SpiDelay {
         fn delay_ns(&mut self, ns: u32) {
             // 84 cycles per µs; asm::delay waits at least that many cycles.
-            cortex_m::asm::delay(ns.div_ceil(1000).saturating_mul(84));
+            cortex_m::asm::delay(ns.div_ceil(1000).saturating_mul(SYSCLK_HZ / 1_000_000));
         }
     }
 
-    fn to_sample(time_s: f64, a: Acceleration, validity: Validity) -> Sample {
-        Sample {
-            time_s,
-            accel_m_s2: [a.x, a.y, a.z],
-            speed_m_s: 0.0,
-            validity: Validity {
-                // No speed source on this board yet.
-                speed_unknown: true,
-                ..validity
-            },
-        }
-    }
-
-    fn fault_kind<E>(e: &Adxl355Error<E>) -> SensorFaultKind {
-        match e {
-            Adxl355Error::Saturated { .. } => SensorFaultKind::Saturation,
-            Adxl355Error::Stuck { .. } => SensorFaultKind::Stuck,
-            Adxl355Error::NotReady => SensorFaultKind::MissingSamples,
-            _ => SensorFaultKind::BusError,
-        }
-    }
-
-    /// `init` and the self test until both pass, 100 ms apart, reporting
-    /// each failure as a `sensor_fault` event.
-    fn start_sensor<S, W>(
+    /// `init` and the self test until both pass, 100 ms apart, logging each
+    /// failure.
+    fn start_sensor<S>(
         sensor: &mut Adxl355<S, SpiDelay>,
-        telemetry: &mut Telemetry<W>,
-        watchdog: &mut IndependentWatchdog,
+        watchdog: &mut Iwdg,
         delay: &mut impl DelayNs,
-        time_s: f64,
     ) where
         S: embedded_hal::spi::SpiDevice,
-        W: embedded_io::Write,
     {
         loop {
             watchdog.feed();
             let ok = sensor.init().is_ok() && sensor.self_test(&SelfTestConfig::default()).is_ok();
             if ok {
+                defmt::info!("ADXL355 up");
                 return;
             }
-            let _ = telemetry.send_event(&Event::new(
-                time_s,
-                0.0,
-                railmon_core::event::EventKind::SensorFault {
-                    kind: SensorFaultKind::BusError,
-                },
-            ));
+            defmt::warn!("ADXL355 init or self test failed; retrying");
             delay.delay_ms(100);
         }
     }
@@ -299,7 +379,7 @@ mod board {
 fn main() -> std::process::ExitCode {
     eprintln!(
         "railmon-stm32f4 runs only on the NUCLEO-F411RE: \
-         `cargo flash-stm32f4` builds it for thumbv7em-none-eabihf and flashes it with probe-rs"
+         cargo flash-stm32f4 (see the README, \"Real board\")"
     );
     std::process::ExitCode::FAILURE
 }
