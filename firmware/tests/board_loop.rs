@@ -1,0 +1,196 @@
+//! The board's loop on the host: the firmware's ADXL355 driver on a replayed
+//! part, the core monitor on the baked design, faults injected in the replay.
+//! Checks what the loop promises: a sample per step, one `sensor_fault` per
+//! outage, a re-initialisation every `RETRIES_BEFORE_REINIT` failures, the
+//! watchdog fed on every step whatever happened, and that the reporter's
+//! frames are the samples' events and a status per second.
+
+use railmon_core::event::{EventKind, SensorFaultKind};
+use railmon_core::frame::FrameBody;
+use railmon_firmware::adxl355::{Adxl355, Config, Mounting, OutputDataRate, Range, SelfTestConfig};
+use railmon_firmware::board_loop::{
+    Reporter, SensorLoop, StepOutcome, Watchdog, RETRIES_BEFORE_REINIT, STATUS_EVERY_SAMPLES,
+};
+use railmon_firmware::design::DESIGN;
+use railmon_firmware::recording::{encode_frame, sensor_codes, Header, Record, Recording};
+use railmon_firmware::replay::{Fault, NoDelay, ReplaySpi, ReplayStamps};
+
+/// `n` records at rest on a level track at 10 m/s, with a little motion so
+/// nothing looks stuck.
+fn recording(n: u32) -> Vec<u8> {
+    let h = Header {
+        odr: OutputDataRate::Hz1000,
+        range: Range::G8,
+        mounting: Mounting::IDENTITY,
+        records: n,
+        seed: 1,
+    };
+    let mut bytes = h.encode().to_vec();
+    for i in 0..n {
+        let t = f64::from(i) * 1e-3;
+        let wobble = (200.0 * (37.0 * t).sin()) as i32;
+        let raw = sensor_codes(&h.mounting, [wobble + 3, 40 - wobble, 64_000 + wobble]);
+        let rec = Record {
+            data: encode_frame(&raw),
+            speed_unknown: false,
+            speed_m_s: 10.0,
+            time_s: t,
+        };
+        bytes.extend_from_slice(&rec.encode());
+    }
+    bytes
+}
+
+#[derive(Default)]
+struct CountingWatchdog(u32);
+
+impl Watchdog for CountingWatchdog {
+    fn feed(&mut self) {
+        self.0 += 1;
+    }
+}
+
+struct Outcome {
+    steps: u32,
+    fed: u32,
+    frames: Vec<FrameBody>,
+    failed: Vec<(SensorFaultKind, Option<bool>)>,
+    reinits: u32,
+    samples: u32,
+}
+
+fn run(bytes: &[u8], faults: &[Fault]) -> Outcome {
+    let rec = Recording::parse(bytes).unwrap();
+    let spi = ReplaySpi::new(rec).with_faults(faults).unwrap();
+    let config = Config::new(Range::G8, OutputDataRate::Hz1000);
+    let mut driver = Adxl355::new(&spi, NoDelay, config);
+    driver.init().unwrap();
+    driver.self_test(&SelfTestConfig::default()).unwrap();
+    spi.start();
+    let mut reporter = Reporter::new(&DESIGN).unwrap();
+    let mut sensor = SensorLoop::new(driver);
+    let mut stamps = ReplayStamps(&spi);
+    let mut dog = CountingWatchdog::default();
+    let mut frames = Vec::new();
+    let mut failed = Vec::new();
+    let mut steps = 0;
+    while !spi.finished() {
+        steps += 1;
+        assert!(steps < 100_000, "the loop does not finish");
+        match sensor.step(&mut reporter, &mut stamps, &mut dog, &mut |b| {
+            frames.push(*b)
+        }) {
+            StepOutcome::Sample => {}
+            StepOutcome::Failed {
+                kind,
+                reinitialised,
+            } => failed.push((kind, reinitialised)),
+        }
+    }
+    let stats = sensor.stats();
+    Outcome {
+        steps,
+        fed: dog.0,
+        frames,
+        failed,
+        reinits: stats.reinits,
+        samples: stats.samples,
+    }
+}
+
+fn sensor_faults(frames: &[FrameBody]) -> Vec<(f64, SensorFaultKind)> {
+    frames
+        .iter()
+        .filter_map(|f| match f {
+            FrameBody::Event(e) => match e.kind {
+                EventKind::SensorFault { kind } => Some((e.time_s, kind)),
+                _ => None,
+            },
+            FrameBody::Status(_) => None,
+        })
+        .collect()
+}
+
+#[test]
+fn clean_replay_gives_one_sample_per_step_and_a_status_per_second() {
+    let o = run(&recording(3500), &[]);
+    assert_eq!((o.steps, o.samples, o.fed), (3500, 3500, 3500));
+    assert!(o.failed.is_empty());
+    let statuses: Vec<_> = o
+        .frames
+        .iter()
+        .filter_map(|f| match f {
+            FrameBody::Status(s) => Some(*s),
+            FrameBody::Event(_) => None,
+        })
+        .collect();
+    assert_eq!(statuses.len() as u32, 3500 / STATUS_EVERY_SAMPLES);
+    assert_eq!(statuses[2].samples, 3 * STATUS_EVERY_SAMPLES);
+    assert!(
+        (statuses[0].time_s - 0.999).abs() < 1e-9,
+        "{:?}",
+        statuses[0]
+    );
+    assert!(sensor_faults(&o.frames).is_empty(), "{:?}", o.frames);
+    // The monitor's start-up event comes out with the first sample.
+    assert!(matches!(
+        o.frames.first(),
+        Some(FrameBody::Event(e)) if matches!(e.kind, EventKind::FilterReset { .. })
+    ));
+}
+
+#[test]
+fn a_bus_outage_is_one_event_retries_and_reinitialisations_then_recovery() {
+    // 20 failing transactions from record 1000: each failed read costs one
+    // (the STATUS read), each failed re-initialisation one (the reset write).
+    let o = run(
+        &recording(3000),
+        &[Fault::BusError {
+            at: 1000,
+            transactions: 20,
+        }],
+    );
+    let faults = sensor_faults(&o.frames);
+    assert_eq!(faults.len(), 1, "one event per outage: {faults:?}");
+    assert_eq!(faults[0].1, SensorFaultKind::BusError);
+    assert!(
+        (faults[0].0 - 0.999).abs() < 1e-9,
+        "stamped at the last sample"
+    );
+    // Every step fed the watchdog, failed or not.
+    assert_eq!(o.fed, o.steps);
+    assert_eq!(o.samples, 3000, "no record lost: the outage consumed none");
+    let failures = o.failed.len() as u32;
+    assert_eq!(failures + o.samples, o.steps);
+    assert_eq!(o.reinits, failures / RETRIES_BEFORE_REINIT);
+    assert!(o.reinits >= 2, "{} re-initialisations", o.reinits);
+    // Re-initialisations fail while the bus does, and the last one works.
+    let attempts: Vec<bool> = o.failed.iter().filter_map(|&(_, r)| r).collect();
+    assert!(attempts.iter().rev().skip(1).all(|&ok| !ok), "{attempts:?}");
+    assert!(o
+        .failed
+        .iter()
+        .all(|&(k, _)| k == SensorFaultKind::BusError));
+}
+
+#[test]
+fn saturated_readings_are_samples_flagged_for_the_monitor() {
+    // The driver refuses full-scale frames with `Saturated`; the loop pushes
+    // them flagged, and the monitor's sensor health reports saturation.
+    let o = run(
+        &recording(2000),
+        &[Fault::Saturation {
+            at: 1200,
+            records: 50,
+        }],
+    );
+    assert!(o.failed.is_empty(), "{:?}", o.failed);
+    assert_eq!(o.samples, 2000);
+    let faults = sensor_faults(&o.frames);
+    assert!(
+        faults
+            .iter()
+            .any(|&(t, k)| k == SensorFaultKind::Saturation && (1.2..1.3).contains(&t)),
+        "{faults:?}"
+    );
+}
