@@ -61,7 +61,7 @@ fn writes_a_recording_of_the_scenario() {
             s.accel_m_s2
         );
         // 1 g is 64 000 LSB at ±8 g (ADXL355 data sheet, Table 1).
-        let one_g = Range::G8.lsb_per_g() as i32;
+        let one_g = Range::G8.lsb_per_g();
         assert_eq!(one_g, 64_000);
         assert!((r.raw().z - one_g).abs() < one_g / 8, "{k}");
         assert!(!s.validity.saturated);
