@@ -4,18 +4,27 @@ on generated FRA class 4-6 and German low/high tracks at 20, 40 and 70 km/h,
 ADXL355 sensor model, several seeds, exact parameters and --mismatch 10.
 Prints a Markdown table per case and the worst figures against the targets.
 
-Usage: python3 scripts/evaluate_monitor.py [--seeds N] [--length M]
-(needs a release build: cargo build --release -p railmon-sim)."""
-import argparse, json, subprocess, sys
+Usage: python3 scripts/evaluate_monitor.py [--seeds N] [--length M] [--range G]
+(needs a release build: cargo build --release -p railmon-sim; the binary is
+$RAILMON, else $CARGO_TARGET_DIR/release/railmon, else target/release/railmon).
+--range is the ADXL355's range (default 2 g, which clips on FRA 4 at 70 km/h:
+the bogie frame reaches about 2.8 g there)."""
+import argparse, json, os, subprocess, sys
 
 TRACKS = ["fra:4", "fra:5", "fra:6", "german:low", "german:high"]
 SPEEDS = [20, 40, 70]
 
 
-def run(track, speed, seed, mismatch, length):
-    cmd = ["target/release/railmon", "monitor", "--synthetic",
+def binary():
+    if os.environ.get("RAILMON"):
+        return os.environ["RAILMON"]
+    return os.path.join(os.environ.get("CARGO_TARGET_DIR", "target"), "release", "railmon")
+
+
+def run(track, speed, seed, mismatch, length, range_g):
+    cmd = [binary(), "monitor", "--synthetic",
            f"{track},track_length={length},seed={seed}", "--speed", str(speed),
-           "--seed", str(seed), "--mismatch", str(mismatch), "--json"]
+           "--seed", str(seed), "--mismatch", str(mismatch), "--range", str(range_g), "--json"]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     return json.loads(out)
 
@@ -24,6 +33,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--length", type=float, default=2000)
+    ap.add_argument("--range", type=int, default=2, help="ADXL355 range, g: 2, 4 or 8")
     a = ap.parse_args()
     worst = {"corr": 1.0, "rms": 0.0, "peak": 0.0, "wb0": 0.0, "wb10": 0.0, "false": 0}
     print("| track | km/h | mismatch % | seeds | D1 corr (min) | D1 rms err % (max) "
@@ -32,7 +42,7 @@ def main():
     for track in TRACKS:
         for speed in SPEEDS:
             for mismatch in (0, 10):
-                rs = [run(track, speed, s + 1, mismatch, a.length) for s in range(a.seeds)]
+                rs = [run(track, speed, s + 1, mismatch, a.length, a.range) for s in range(a.seeds)]
                 corr = min(r["track_d1"]["correlation"] for r in rs)
                 rms = max(r["track_d1"]["rms_error_ratio"] for r in rs)
                 peak = max(r["track_d1"]["section_peak_error_max_m"] or 0 for r in rs) * 1e3

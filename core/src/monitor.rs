@@ -47,12 +47,34 @@ pub const OBSERVER_RATE_HZ: f64 = 250.0;
 /// Mean normalised innovation squared (over about a second) above which the
 /// healthy observer counts as diverged (χ²(2) has mean 2).
 pub const DIVERGED_NIS: f32 = 200.0;
+/// Each step's NIS enters that mean clipped at this. A diverging filter's
+/// NIS grows without bound, so every step then counts 400 and the mean still
+/// crosses [`DIVERGED_NIS`] after `ln 2 × 250` steps (0.7 s at 250 Hz); but one
+/// step of a healthy filter on rough track, where short waves beyond the
+/// shaping filter's roll-off give innovations of up to 46 σ (NIS 2100:
+/// measured on FRA 4 at 20 km/h with `--mismatch 10`, where the unclipped
+/// mean crossed 200 and reset a healthy filter twice in 390 m), moves the
+/// mean by at most 400/250 = 1.6. A bias step, the fast way a sensor makes
+/// the innovations jump, is caught by the sensor checks within 0.6 s anyway.
+pub const NIS_CLIP: f32 = 2.0 * DIVERGED_NIS;
 /// After a reset or a sensor fault, estimates are held back from the
 /// comfort and suspension analyses for this long, s.
 pub const RESETTLE_S: f64 = 3.0;
 
 /// Measurements averaged to start the bias estimates after a (re)start, s.
 pub const BIAS_WARMUP_S: f64 = 2.0;
+
+/// While the speed is unknown, the last known speed is held for this long
+/// (distance, observer schedule and the rear-rail delay line go on with it);
+/// past it the observers stop, s.
+///
+/// Stopping loses the position for good (the distance then lags by `v·t`,
+/// 22 m after 2 s at 40 km/h), holding only errs by the speed change over
+/// the hold: `½·a·t²`, 2.6 m after 2 s of an LRV's service braking of about
+/// 1.3 m/s² (an assumed typical figure, not from the thesis) and nothing at
+/// constant speed. A longer outage needs the train's odometer to re-anchor
+/// the position, which is outside the monitor.
+pub const SPEED_HOLD_S: f64 = 2.0;
 
 /// What the monitor is set up with.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -301,6 +323,10 @@ pub struct Monitor<'d> {
     bias_count: u32,
     estimate: Estimate,
     counters: Counters,
+    /// The last known speed and its time (see [`SPEED_HOLD_S`]).
+    last_speed: Option<(f64, f32)>,
+    /// The sensor checks had a bias step raised at the last sample.
+    bias_step: bool,
 }
 
 impl<'d> Monitor<'d> {
@@ -338,6 +364,8 @@ impl<'d> Monitor<'d> {
             bias_count: 0,
             estimate: Estimate::default(),
             counters: Counters::default(),
+            last_speed: None,
+            bias_step: false,
         };
         m.emit(
             0.0,
@@ -411,16 +439,38 @@ impl<'d> Monitor<'d> {
             self.settle_until_s = self.settle_until_s.max(t + RESETTLE_S);
         }
         self.counters.samples = self.counters.samples.saturating_add(1);
+        // A bias step is seen about half a window after it starts: the
+        // observers have fitted that half window as motion (and the bias
+        // warm-up may have averaged it), so they restart; their bias is
+        // re-learnt from data once the step has gone or been accepted.
+        let step = self.health.bias_step_raised();
+        if step && !self.bias_step {
+            self.reset(t, ResetReason::SensorFault);
+        }
+        self.bias_step = step;
         let speed_ok = sample.speed_m_s.is_finite()
             && sample.speed_m_s >= 0.0
             && !verdict.active.contains(SensorFaultKind::SpeedUnknown);
+        // The speed used: this sample's, or the last known one held for up
+        // to SPEED_HOLD_S.
+        let speed_used = if speed_ok {
+            if t.is_finite() {
+                self.last_speed = Some((t, sample.speed_m_s));
+            }
+            Some(sample.speed_m_s)
+        } else {
+            match self.last_speed {
+                Some((t0, v0)) if t - t0 <= SPEED_HOLD_S => Some(v0),
+                _ => None,
+            }
+        };
         let period = 1.0 / self.design.config.sample_rate_hz;
         let mut estimated = false;
         match self.last_time_s {
             Some(last) if t.is_finite() && t > last => {
                 let dt = t - last;
-                if speed_ok {
-                    self.distance_m += f64::from(sample.speed_m_s) * dt;
+                if let Some(v) = speed_used {
+                    self.distance_m += f64::from(v) * dt;
                 }
                 let missing = libm::round(dt / period) - 1.0;
                 if missing > f64::from(MAX_FILL_SAMPLES) {
@@ -428,7 +478,8 @@ impl<'d> Monitor<'d> {
                 } else if missing >= 1.0 {
                     for k in 0..missing as u32 {
                         let tk = last + f64::from(k + 1) * period;
-                        estimated |= self.accumulate(tk, None, sample.speed_m_s);
+                        let v = speed_used.unwrap_or(f32::NAN);
+                        estimated |= self.accumulate(tk, None, v);
                         self.counters.filled = self.counters.filled.saturating_add(1);
                     }
                 }
@@ -442,15 +493,33 @@ impl<'d> Monitor<'d> {
         if t.is_finite() {
             self.last_time_s = Some(t);
         }
-        let y = if verdict.usable && speed_ok {
+        let y = if verdict.usable && speed_used.is_some() {
             let g = crate::GRAVITY as f32;
             Some([sample.accel_m_s2[2] - g, sample.accel_m_s2[0]])
         } else {
             None
         };
-        let speed = if speed_ok { sample.speed_m_s } else { f32::NAN };
+        let speed = speed_used.unwrap_or(f32::NAN);
         estimated |= self.accumulate(t, y, speed);
         self.output(estimated)
+    }
+
+    /// No sample has come by `time_s` (the board's clock, the samples' time
+    /// base): call it from a timer or a data-ready timeout. Reports a
+    /// `time_gap` sensor fault as soon as the silence exceeds the longest
+    /// allowed step (see [`SensorHealth::poll`]), instead of when the next
+    /// sample finally arrives; the gap itself is bridged by that sample as
+    /// usual. Returns the events now queued. Never panics.
+    pub fn poll(&mut self, time_s: f64) -> usize {
+        let events = self.health.poll(time_s);
+        let s = self.distance_m;
+        for e in events.iter() {
+            if let HealthEvent::Onset(kind) = e {
+                self.emit(time_s, s, EventKind::SensorFault { kind });
+                self.settle_until_s = self.settle_until_s.max(time_s + RESETTLE_S);
+            }
+        }
+        self.events.len()
     }
 
     fn output(&self, estimated: bool) -> PushOutput {
@@ -573,7 +642,7 @@ impl<'d> Monitor<'d> {
         if let Some(u) = updates[0] {
             // About one second of memory at the observer rate.
             let a = (1.0 / self.design.observer_rate_hz) as f32;
-            self.nis_mean += a * (u.nis.min(1e6) - self.nis_mean);
+            self.nis_mean += a * (u.nis.min(NIS_CLIP) - self.nis_mean);
             if self.nis_mean > DIVERGED_NIS {
                 self.reset(t, ResetReason::Diverged);
                 return false;

@@ -11,15 +11,21 @@
 //! | [`MissingSamples`] | `validity.missing` | yes |
 //! | [`NotFinite`] | NaN/inf in the time, the accelerations (unless `missing`) or the speed (unless `speed_unknown`) | yes |
 //! | [`TimeGap`] | time step `> max_step_ratio ×` the nominal period, or `≤ 0` (time standing still or going backwards) | no |
-//! | [`BiasDrift`] | the slow mean of an axis is off its expected static value by more than the tolerance | no |
+//! | [`BiasDrift`] | the slow mean of an axis is off its expected static value by more than the tolerance, or z's 1 s mean steps away from its reference | only while a step is raised |
 //! | [`SpeedUnknown`] | `validity.speed_unknown` | no |
 //!
 //! [`Verdict::usable`] is `false` while any *poisoning* fault is active
-//! (including its clearing period). The informational kinds leave the
-//! accelerations themselves trustworthy: after a [`TimeGap`] the estimator
-//! should re-initialise or propagate over the gap itself, [`BiasDrift`] is a
-//! gross plausibility check whose remedy is recalibration, and
-//! [`SpeedUnknown`] only affects speed-dependent processing.
+//! (including its clearing period), and while a bias *step* is raised (see
+//! below). The informational kinds leave the accelerations themselves
+//! trustworthy: after a [`TimeGap`] the estimator should re-initialise or
+//! propagate over the gap itself, the slow [`BiasDrift`] check is a gross
+//! plausibility check whose remedy is recalibration, and [`SpeedUnknown`]
+//! only affects speed-dependent processing.
+//!
+//! A sample that never arrives cannot be checked; a board that notices the
+//! silence (a timer, a data-ready timeout) calls [`SensorHealth::poll`],
+//! which raises [`TimeGap`] as soon as the silence exceeds the longest
+//! allowed step, without waiting for the next sample.
 //!
 //! # Debouncing
 //!
@@ -50,26 +56,66 @@
 //!
 //! # Bias drift
 //!
-//! Each axis is block-averaged over [`BIAS_BLOCK_SAMPLES`] usable samples and
-//! the block means feed an exponential average with time constant
-//! `bias_time_constant_s` (default 60 s). Blocking keeps the `f32` update
-//! well above rounding (a per-sample gain of `1/60000` would be comparable to
-//! one ulp of `g`). For the first blocks the gain is `1/n` (a plain running
-//! mean) so the average starts from the data rather than from a guess; the
-//! check is armed after [`BIAS_WARMUP_BLOCKS`] blocks (0.51 s at 1 kHz), which
-//! catches a grossly wrong sensor at power-up. Expected values: `x, y = 0`,
-//! `z = g·cos(tilt)`. The kind raises when an axis deviates by more than its
-//! tolerance and is cleared when every axis is back within
-//! [`BIAS_CLEAR_FRACTION`] × tolerance (hysteresis), plus the usual
-//! `clear_samples`.
+//! Two checks raise the one [`BiasDrift`] kind.
 //!
-//! This is the coarse gross check only: the real bias estimate comes from the
-//! observer later. Because of the long time constant its latency is that of
-//! the average, not one sample: a step `d` in an axis's mean is reported
-//! after `τ·ln(d / (d − tol))` (17 s for `d = 2`, `tol = 0.5`, `τ = 60 s`),
-//! within one block of the average crossing the tolerance. Sustained grades
-//! and track cant show up as static x/y components (g·sin θ, 0.59 m/s² on a
-//! 6 % grade): the tolerances must allow for the route.
+//! **Slow (gross) check, every axis.** Each axis is block-averaged over
+//! [`BIAS_BLOCK_SAMPLES`] usable samples and the block means feed an
+//! exponential average with time constant `bias_time_constant_s` (default
+//! 60 s). Blocking keeps the `f32` update well above rounding (a per-sample
+//! gain of `1/60000` would be comparable to one ulp of `g`). For the first
+//! blocks the gain is `1/n` (a plain running mean) so the average starts from
+//! the data rather than from a guess; the check is armed after
+//! [`BIAS_WARMUP_BLOCKS`] blocks (0.51 s at 1 kHz), which catches a grossly
+//! wrong sensor at power-up. Expected values: `x, y = 0`, `z = g·cos(tilt)`.
+//! It raises when an axis deviates by more than its tolerance and is cleared
+//! when every axis is back within [`BIAS_CLEAR_FRACTION`] × tolerance
+//! (hysteresis), plus the usual `clear_samples`. Its latency is that of the
+//! average: a step `d` is seen after `τ·ln(d / (d − tol))` (17 s for `d = 2`,
+//! `tol = 0.5`, `τ = 60 s`). Sustained grades and track cant show up as
+//! static x/y components (g·sin θ, 0.59 m/s² on a 6 % grade): the tolerances
+//! must allow for the route.
+//!
+//! **Fast step check, z only.** A bias that jumps (a knock, a connector, a
+//! supply step) must be reported within a second, so z also keeps a boxcar
+//! mean over `bias_step_window_s` (default 1 s: [`STEP_BLOCKS`] sub-blocks)
+//! and compares it with a *reference*, an exponential average of z with the
+//! slow time constant that is frozen while a step is raised. The physics that
+//! makes a short window usable on z: the mean of the bogie frame's vertical
+//! acceleration over a window `T` is `Δv_z / T`, and a bogie running on its
+//! wheels cannot gain vertical speed, so the mean is tiny. Contributions,
+//! and the chosen tolerance:
+//! - ride on irregular track: measured on the reference plant (vertical10,
+//!   AALRT, sensor above wheelset 1), the largest 1 s mean of the sensor's z
+//!   over 150 s of FRA class 4 track at 70 km/h is 0.46 m/s² (0.91 over
+//!   0.5 s, 1.82 over 0.25 s: it scales as 1/T, which is why the window is
+//!   1 s and not shorter). FRA class 1 has √(1.2107/0.5376) = 1.5× class 4's
+//!   amplitude (FRA spectra, `host-sim/src/track/spectra.rs`): 0.68 m/s²;
+//! - vertical curves: real, sustained `v²/R_v`; Bane NOR's design rule for
+//!   new lines, `R_v ≥ V²/2.6` normal and `V²/3.9` minimum (V in km/h,
+//!   <https://trv.banenor.no/wiki/TABELL:Krav_til_vertikalkurver_for_nye_baner>)
+//!   bounds it by 0.20 and 0.30 m/s²;
+//! - the sensor's own offset and sensitivity error cancel, because the
+//!   reference is the same sensor's long mean, not `g`.
+//!
+//! Ride and vertical curve together stay below 0.46 + 0.30 = 0.76 m/s², so
+//! the tolerance is `bias_step_tolerance_m_s2` = 1.0 m/s² (default). A step
+//! `d` is then reported once the window holds a fraction `tol/d` of it: 0.5 s
+//! plus at most one sub-block for the 2 m/s² step of the simulator's `bias`
+//! fault, ≤ 0.9 s even with the worst ride against it. While raised the
+//! samples are **not usable** (the estimator must not fit a bias step as
+//! track); it clears when the window mean is back within
+//! [`BIAS_CLEAR_FRACTION`] × tolerance of the reference, or, if the step is
+//! still there after `bias_step_accept_s` (default 10 s), the new level is
+//! accepted as the sensor's offset (the reference moves to it, the estimator
+//! gets the data again and re-learns its bias; the slow check reports the
+//! offset if it is gross).
+//!
+//! **Why not x and y.** The forward axis reads real longitudinal
+//! acceleration: an LRV's service braking of about 1.2–1.3 m/s² (emergency
+//! up to about 3 m/s² with track brakes) starts within a second, and g·sin θ
+//! changes with the grade; the lateral axis reads uncompensated centripetal
+//! acceleration in curves (up to about 1 m/s²). A 1 s window cannot tell
+//! these from a bias step, so x and y keep only the slow gross check.
 //!
 //! # Cost
 //!
@@ -92,6 +138,9 @@ pub const BIAS_BLOCK_SAMPLES: u32 = 64;
 
 /// Blocks averaged before the bias-drift check is armed (0.51 s at 1 kHz).
 pub const BIAS_WARMUP_BLOCKS: u32 = 8;
+
+/// Sub-blocks in the fast z step window ([`SensorHealthConfig::bias_step_window_s`]).
+pub const STEP_BLOCKS: usize = 16;
 
 /// A raised bias-drift fault clears only when every axis is within this
 /// fraction of its tolerance (hysteresis against chatter at the threshold).
@@ -217,7 +266,8 @@ impl FaultSet {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct Verdict {
-    /// The estimator may use the sample: no data-poisoning fault is active.
+    /// The estimator may use the sample: no data-poisoning fault is active
+    /// and no bias step is raised.
     pub usable: bool,
     /// The faults active after this sample.
     pub active: FaultSet,
@@ -264,6 +314,15 @@ pub struct SensorHealthConfig {
     /// Allowed deviation of each axis's slow mean (x, y, z) from its
     /// expected static value, m/s². Default 0.5 on each.
     pub bias_tolerance_m_s2: [f32; 3],
+    /// Window of the fast z step check, s. Default 1 s (see the module docs:
+    /// the ride's contribution scales as 1/window).
+    pub bias_step_window_s: f32,
+    /// Allowed step of z's window mean from its reference, m/s². Default
+    /// 1.0 (ride ≤ 0.46 on FRA 4 at 70 km/h plus vertical curves ≤ 0.30).
+    pub bias_step_tolerance_m_s2: f32,
+    /// A step still present after this long is accepted as the sensor's new
+    /// offset, s. Default 10 s.
+    pub bias_step_accept_s: f32,
     /// Consecutive good samples before a fault is reported cleared.
     /// Default 100 (0.1 s at 1 kHz).
     pub clear_samples: u32,
@@ -280,6 +339,9 @@ impl SensorHealthConfig {
         bias_time_constant_s: 60.0,
         tilt_rad: 0.0,
         bias_tolerance_m_s2: [0.5; 3],
+        bias_step_window_s: 1.0,
+        bias_step_tolerance_m_s2: 1.0,
+        bias_step_accept_s: 10.0,
         clear_samples: 100,
     };
 
@@ -315,6 +377,19 @@ impl SensorHealthConfig {
         if self.clear_samples == 0 {
             return Err(ConfigError::ClearSamples);
         }
+        // At least one sample per sub-block, at most 60 s of window.
+        let w = self.bias_step_window_s;
+        let min_w = self.sample_period_s * STEP_BLOCKS as f32;
+        if !(w.is_finite() && w >= min_w && w <= 60.0) {
+            return Err(ConfigError::BiasStepWindow);
+        }
+        if !positive(self.bias_step_tolerance_m_s2) {
+            return Err(ConfigError::BiasStepTolerance);
+        }
+        let a = self.bias_step_accept_s;
+        if !(a.is_finite() && a >= w) {
+            return Err(ConfigError::BiasStepAccept);
+        }
         Ok(())
     }
 }
@@ -347,6 +422,13 @@ pub enum ConfigError {
     BiasTolerance,
     /// `clear_samples` is zero.
     ClearSamples,
+    /// `bias_step_window_s` is not finite, shorter than 16 sample periods,
+    /// or longer than 60 s.
+    BiasStepWindow,
+    /// `bias_step_tolerance_m_s2` is not finite and positive.
+    BiasStepTolerance,
+    /// `bias_step_accept_s` is not finite or shorter than the step window.
+    BiasStepAccept,
 }
 
 impl fmt::Display for ConfigError {
@@ -361,6 +443,13 @@ impl fmt::Display for ConfigError {
             Self::Tilt => "tilt must be finite and less than pi/2 in magnitude",
             Self::BiasTolerance => "bias tolerances must be finite and positive",
             Self::ClearSamples => "clear sample count must be at least 1",
+            Self::BiasStepWindow => {
+                "bias step window must be finite, at least 16 sample periods and at most 60 s"
+            }
+            Self::BiasStepTolerance => "bias step tolerance must be finite and positive",
+            Self::BiasStepAccept => {
+                "bias step acceptance time must be finite and at least the step window"
+            }
         })
     }
 }
@@ -418,6 +507,91 @@ pub struct SensorHealth {
     blocks: u32,
     slow_mean: [f32; 3],
     bias_out: bool,
+    step: StepCheck,
+}
+
+/// The fast z bias-step check (module docs, "Bias drift").
+#[derive(Clone, Debug, PartialEq)]
+struct StepCheck {
+    /// Samples per sub-block.
+    block_samples: u32,
+    tolerance: f32,
+    /// Sub-blocks a step may stay raised before it is accepted.
+    accept_blocks: u32,
+    /// Per-sub-block gain of the reference average (slow time constant).
+    ref_gain: f32,
+    sum: f32,
+    len: u32,
+    ring: [f32; STEP_BLOCKS],
+    next: usize,
+    /// Sub-blocks seen (saturating).
+    blocks: u32,
+    reference: f32,
+    raised: bool,
+    raised_blocks: u32,
+}
+
+impl StepCheck {
+    fn new(c: &SensorHealthConfig) -> Self {
+        let per_block = c.bias_step_window_s / (STEP_BLOCKS as f32 * c.sample_period_s);
+        let block_samples = (libm::roundf(per_block) as u32).max(1);
+        let block_s = block_samples as f32 * c.sample_period_s;
+        Self {
+            block_samples,
+            tolerance: c.bias_step_tolerance_m_s2,
+            accept_blocks: (libm::ceilf(c.bias_step_accept_s / block_s) as u32).max(1),
+            ref_gain: (block_s / c.bias_time_constant_s).min(1.0),
+            sum: 0.0,
+            len: 0,
+            ring: [0.0; STEP_BLOCKS],
+            next: 0,
+            blocks: 0,
+            reference: 0.0,
+            raised: false,
+            raised_blocks: 0,
+        }
+    }
+
+    /// One usable z sample.
+    fn feed(&mut self, z: f32) {
+        self.sum += z;
+        self.len += 1;
+        if self.len < self.block_samples {
+            return;
+        }
+        let mean = self.sum / self.len as f32;
+        self.sum = 0.0;
+        self.len = 0;
+        if let Some(slot) = self.ring.get_mut(self.next) {
+            *slot = mean;
+        }
+        self.next = (self.next + 1) % STEP_BLOCKS;
+        self.blocks = self.blocks.saturating_add(1);
+        let window = self.ring.iter().sum::<f32>() / STEP_BLOCKS as f32;
+        if self.blocks < STEP_BLOCKS as u32 {
+            // Filling: the reference is the running mean of what came.
+            let n = self.blocks as f32;
+            self.reference += (mean - self.reference) / n;
+            return;
+        }
+        let dev = libm::fabsf(window - self.reference);
+        if self.raised {
+            self.raised_blocks = self.raised_blocks.saturating_add(1);
+            if dev < BIAS_CLEAR_FRACTION * self.tolerance {
+                self.raised = false;
+            } else if self.raised_blocks >= self.accept_blocks {
+                // Still there: the sensor's new offset.
+                self.raised = false;
+                self.reference = window;
+            }
+        } else if dev > self.tolerance {
+            self.raised = true;
+            self.raised_blocks = 0;
+        } else {
+            let gain = (1.0 / self.blocks as f32).max(self.ref_gain);
+            self.reference += gain * (mean - self.reference);
+        }
+    }
 }
 
 impl SensorHealth {
@@ -442,6 +616,7 @@ impl SensorHealth {
             blocks: 0,
             slow_mean: [0.0; 3],
             bias_out: false,
+            step: StepCheck::new(config),
         })
     }
 
@@ -515,7 +690,7 @@ impl SensorHealth {
         for kind in K::ALL {
             let i = kind.index();
             let b = if kind == K::BiasDrift {
-                self.bias_out
+                self.bias_out || self.step.raised
             } else {
                 bad[i]
             };
@@ -530,13 +705,38 @@ impl SensorHealth {
         }
 
         Verdict {
-            usable: !active.any_poisoning(),
+            usable: !active.any_poisoning() && !self.step.raised,
             active,
             events,
         }
     }
 
+    /// No sample has arrived by `time_s` (the board's clock, same time base
+    /// as the samples): raises [`TimeGap`](SensorFaultKind::TimeGap) once the
+    /// silence since the last time stamp exceeds the longest allowed step.
+    /// Call it from a timer or a data-ready timeout; it never clears a
+    /// fault (only good samples do) and costs a comparison.
+    pub fn poll(&mut self, time_s: f64) -> HealthEvents {
+        let mut events = HealthEvents::default();
+        let overdue = matches!(self.prev_time_s, Some(prev) if time_s - prev > self.max_step_s);
+        let track = &mut self.tracks[SensorFaultKind::TimeGap.index()];
+        if overdue && !track.active {
+            // A bad step without counting it as a sample.
+            track.active = true;
+            track.good_run = 0;
+            track.counters.onsets = track.counters.onsets.saturating_add(1);
+            events.push(HealthEvent::Onset(SensorFaultKind::TimeGap));
+        }
+        events
+    }
+
+    /// Whether a fast z bias step is raised (the samples are not usable).
+    pub fn bias_step_raised(&self) -> bool {
+        self.step.raised
+    }
+
     fn feed_bias(&mut self, a: [f32; 3]) {
+        self.step.feed(a[2]);
         for i in 0..3 {
             self.block_sum[i] += a[i];
         }

@@ -373,3 +373,164 @@ fn monitor_survives_garbage_and_recovers() {
     assert!(e.rail_m.is_finite() && e.floor_m_s2.iter().all(|v| v.is_finite()));
     assert!(resets >= 1);
 }
+
+/// Samples of a car standing on perfect track at 11 m/s: gravity on z and
+/// white noise well above the stuck check's resolution.
+fn quiet_samples(
+    seconds: f64,
+    mut edit: impl FnMut(f64, &mut railmon_core::sample::Sample),
+) -> Vec<railmon_core::sample::Sample> {
+    use railmon_core::sample::{Sample, Validity};
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut noise = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 2e-3
+    };
+    (0..(seconds * 1000.0) as u32)
+        .map(|k| {
+            let t = f64::from(k) * 1e-3;
+            let mut s = Sample {
+                time_s: t,
+                accel_m_s2: [noise(), noise(), 9.80665 + noise()],
+                speed_m_s: 11.0,
+                validity: Validity::OK,
+            };
+            edit(t, &mut s);
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn unknown_speed_is_bridged_with_the_last_speed_for_two_seconds() {
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign, SPEED_HOLD_S};
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let design = MonitorDesign::new(&cfg).unwrap();
+    for (outage_s, expect_resets) in [(1.0, 0), (3.0, 1)] {
+        let samples = quiet_samples(20.0, |t, s| {
+            if (10.0..10.0 + outage_s).contains(&t) {
+                s.speed_m_s = f32::NAN;
+                s.validity.speed_unknown = true;
+            }
+        });
+        let mut mon = Monitor::new(&design).unwrap();
+        for s in &samples {
+            mon.push(s);
+        }
+        // Distance at 11 m/s over the 19.999 s run, less the part of the
+        // outage beyond the hold (the speed returns at the end of the
+        // outage, but the fault clears only 100 samples later: that tail is
+        // bridged by the hold too when it starts within it).
+        let run_s = 19.999;
+        let lost_s =
+            (outage_s - SPEED_HOLD_S).max(0.0) + if outage_s > SPEED_HOLD_S { 0.1 } else { 0.0 };
+        let expect = 11.0 * (run_s - lost_s);
+        let d = mon.distance_m();
+        eprintln!(
+            "outage {outage_s} s: distance {d:.4} m, expected {expect:.4} m, resets {}",
+            mon.counters().resets
+        );
+        assert!((d - expect).abs() < 11.0 * 2e-3, "{d} vs {expect}");
+        assert_eq!(mon.counters().resets, expect_resets);
+    }
+}
+
+#[test]
+fn a_bias_step_restarts_the_observers_once_and_they_run_again_after_it() {
+    use railmon_core::event::{EventKind, ResetReason, SensorFaultKind};
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign};
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let design = MonitorDesign::new(&cfg).unwrap();
+    let samples = quiet_samples(20.0, |t, s| {
+        if (10.0..11.0).contains(&t) {
+            s.accel_m_s2[2] += 2.0;
+        }
+    });
+    let mut mon = Monitor::new(&design).unwrap();
+    let mut events = Vec::new();
+    let mut estimated_after = 0;
+    for s in &samples {
+        let out = mon.push(s);
+        if out.estimated && s.time_s > 15.0 {
+            estimated_after += 1;
+        }
+        while let Some(e) = mon.pop_event() {
+            events.push(e);
+        }
+    }
+    let fault = events
+        .iter()
+        .find(|e| {
+            e.kind
+                == EventKind::SensorFault {
+                    kind: SensorFaultKind::BiasDrift,
+                }
+        })
+        .expect("bias reported");
+    assert!(fault.time_s - 10.0 < 1.0, "reported at {}", fault.time_s);
+    let resets: Vec<_> = events
+        .iter()
+        .filter(|e| matches!(e.kind, EventKind::FilterReset { reason } if reason == ResetReason::SensorFault))
+        .collect();
+    assert_eq!(resets.len(), 1, "{resets:?}");
+    assert_eq!(resets[0].time_s, fault.time_s);
+    // Restarted (2 s of bias warm-up after the step has gone) well before
+    // 15 s: every observer step of the last 5 s gives an estimate.
+    assert!(
+        estimated_after >= 1240,
+        "{estimated_after} estimates after 15 s"
+    );
+}
+
+/// The divergence test: every observer step far off the model (a 40 Hz,
+/// 5 m/s² forward vibration no vehicle state explains) resets the filter
+/// once each step's clipped NIS (400) has pushed the 1 s mean past 200:
+/// after `ln(400 / (400 − 200))` = 0.69 s of such steps; isolated impacts
+/// (one sample of +3 m/s² on z every 0.1 s: a block mean of 0.75 m/s², NIS
+/// of order 10⁴ each, which unclipped would add about 28 per impact to the
+/// mean and hold it near 28 / (1 − e^(−0.1)) = 295) reset nothing.
+#[test]
+fn divergence_needs_persistent_misfit_not_isolated_impacts() {
+    use railmon_core::event::{EventKind, ResetReason};
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign};
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let design = MonitorDesign::new(&cfg).unwrap();
+    let diverged = |samples: &[railmon_core::sample::Sample]| -> Vec<f64> {
+        let mut mon = Monitor::new(&design).unwrap();
+        let mut at = Vec::new();
+        for s in samples {
+            mon.push(s);
+            while let Some(e) = mon.pop_event() {
+                if e.kind
+                    == (EventKind::FilterReset {
+                        reason: ResetReason::Diverged,
+                    })
+                {
+                    at.push(e.time_s);
+                }
+            }
+        }
+        at
+    };
+    let impacts = quiet_samples(20.0, |t, s| {
+        let k = (t * 1000.0).round() as u64;
+        if t > 6.0 && k.is_multiple_of(100) {
+            s.accel_m_s2[2] += 3.0;
+        }
+    });
+    assert_eq!(diverged(&impacts), Vec::<f64>::new());
+    let misfit = quiet_samples(12.0, |t, s| {
+        if t >= 8.0 {
+            s.accel_m_s2[0] += (5.0 * (2.0 * std::f64::consts::PI * 40.0 * t).sin()) as f32;
+        }
+    });
+    let at = diverged(&misfit);
+    eprintln!("diverged at {at:?}");
+    let first = *at.first().expect("a diverged reset");
+    assert!(
+        (8.6..9.0).contains(&first),
+        "first diverged reset at {first}"
+    );
+}

@@ -113,10 +113,10 @@ fn inject_at(
         let v: Verdict = h.check(&s);
         assert_eq!(
             v.usable,
-            !v.active.iter().any(|k| k.poisons_data()),
+            !(v.active.iter().any(|k| k.poisons_data()) || h.bias_step_raised()),
             "usable flag at sample {k}"
         );
-        if !kind.poisons_data() {
+        if !kind.poisons_data() && !h.bias_step_raised() {
             assert!(v.usable, "informational {kind:?} made sample {k} unusable");
         } else if v.active.contains(kind) {
             assert!(!v.usable);
@@ -651,5 +651,199 @@ proptest! {
         for k in K::ALL {
             prop_assert_eq!(h.counters(k).onsets, onsets[k.index()]);
         }
+    }
+}
+
+/// Feeds `total_s` of the clean stream with `f` applied from `start_s` for
+/// `dur_s`; returns the BiasDrift onsets and clears (times, s) and the
+/// times at which the usable flag changed.
+fn bias_run(
+    seed: u64,
+    start_s: f64,
+    dur_s: f64,
+    total_s: f64,
+    mut f: impl FnMut(&mut Sample, f64),
+) -> (Vec<f64>, Vec<f64>, Vec<(f64, bool)>) {
+    let mut stream = Stream::new(seed);
+    let mut h = checker();
+    let (mut on, mut off, mut usable) = (Vec::new(), Vec::new(), Vec::new());
+    let mut was = true;
+    for k in 0..(total_s * FS_HZ) as u64 {
+        let mut s = stream.next();
+        if s.time_s >= start_s && s.time_s < start_s + dur_s {
+            let dt = s.time_s - start_s;
+            f(&mut s, dt);
+        }
+        let v = h.check(&s);
+        for e in v.events.iter() {
+            match e {
+                HealthEvent::Onset(K::BiasDrift) => on.push(s.time_s),
+                HealthEvent::Cleared(K::BiasDrift) => off.push(s.time_s),
+                other => panic!("unexpected {other:?} at sample {k}"),
+            }
+        }
+        if v.usable != was {
+            usable.push((s.time_s, v.usable));
+            was = v.usable;
+        }
+    }
+    (on, off, usable)
+}
+
+#[test]
+fn bias_step_on_z_is_reported_within_a_second_and_blocks_the_data_while_raised() {
+    // A 2.5 m/s² step on z for 3 s at 30 s. The 1 s window (16 sub-blocks
+    // of 62 samples = 0.992 s) holds more than tol/d = 1.0/2.5 of it after
+    // 0.4·0.992 = 0.397 s, and the check runs at sub-block ends: onset in
+    // (0.397, 0.397 + 0.062 + slack]. It clears when less than
+    // 0.8·1.0/2.5 = 0.32 of the window holds it, 0.68·0.992 = 0.675 s after
+    // the end (plus a sub-block), then 100 good samples.
+    let (on, off, usable) = bias_run(21, 30.0, 3.0, 40.0, |s, _| s.accel_m_s2[2] += 2.5);
+    assert_eq!((on.len(), off.len()), (1, 1), "{on:?} {off:?}");
+    let lat = on[0] - 30.0;
+    let clr = off[0] - 33.0;
+    eprintln!(
+        "z step: onset after {lat:.3} s, cleared {clr:.3} s after the end, usable {usable:?}"
+    );
+    assert!((0.39..=0.48).contains(&lat), "onset after {lat}");
+    assert!((0.67..=0.9).contains(&clr), "cleared {clr} after the end");
+    // Unusable exactly from the onset until the window is back (before the
+    // debounced clear).
+    assert_eq!(usable.len(), 2, "{usable:?}");
+    assert_eq!(usable[0], (on[0], false));
+    assert!(usable[1].1 && usable[1].0 > 33.6 && usable[1].0 < off[0]);
+}
+
+#[test]
+fn persistent_bias_step_on_z_is_accepted_after_ten_seconds_then_seen_by_the_gross_check() {
+    // A 2 m/s² step on z from 90 s that never goes: reported within 1 s,
+    // accepted as the new offset 10 s later (data usable again, the kind
+    // cleared after 100 samples); the slow 60 s mean, which had 90 s of
+    // data before the step (gain 1/n, then 64 ms/60 s), crosses 0.5 m/s²
+    // later (about 60·ln(4/3) = 17 s) and raises the gross check. Its
+    // crossing time, computed here by the same recursion on the block
+    // means, independently of the checker.
+    let (on, off, usable) = bias_run(23, 90.0, 1e9, 115.0, |s, _| s.accel_m_s2[2] += 2.0);
+    eprintln!("persistent z step: onsets {on:?}, clears {off:?}, usable {usable:?}");
+    assert!(on.len() == 2 && off.len() == 1, "{on:?} {off:?}");
+    assert!(on[0] - 90.0 < 1.0, "first onset {}", on[0]);
+    assert!(usable[0] == (on[0], false) && usable[1].1);
+    let accepted = usable[1].0 - on[0];
+    assert!(
+        (10.0..10.2).contains(&accepted),
+        "accepted after {accepted}"
+    );
+    assert!(off[0] > usable[1].0 && off[0] - usable[1].0 < 0.11);
+    let (block_s, gain_min) = (0.064f64, 0.064 / 60.0);
+    let (mut mean, mut n, mut t) = (0.0f64, 0u32, 0.0f64);
+    let cross = loop {
+        t += block_s;
+        n += 1;
+        let x = if t > 90.0 { 2.0 } else { 0.0 };
+        mean += (1.0 / f64::from(n)).max(gain_min) * (x - mean);
+        if mean > 0.5 {
+            break t;
+        }
+    };
+    eprintln!(
+        "slow mean crosses 0.5 at {cross:.2} s; gross onset at {:.2} s",
+        on[1]
+    );
+    assert!(
+        (on[1] - cross).abs() < 0.5,
+        "gross onset {} vs {cross}",
+        on[1]
+    );
+}
+
+#[test]
+fn vertical_curve_and_braking_are_not_a_bias_step() {
+    // What a healthy car really does: z carries a vertical curve's v²/R_v of
+    // 0.30 m/s² (Bane NOR's minimum radius V²/3.9) for 20 s, and x a
+    // service brake of 1.3 m/s² for 15 s starting at 1 s jerk-free — a step
+    // on x far above z's tolerance, which the fast check must not see
+    // (it watches z only).
+    let (on, off, usable) = bias_run(25, 30.0, 20.0, 70.0, |s, t| {
+        s.accel_m_s2[2] += 0.30;
+        if t < 15.0 {
+            s.accel_m_s2[0] += 1.3;
+        }
+    });
+    assert!(
+        on.is_empty() && off.is_empty() && usable.is_empty(),
+        "{on:?} {usable:?}"
+    );
+}
+
+#[test]
+fn poll_reports_a_silence_at_once_and_only_once() {
+    let mut stream = Stream::new(31);
+    let mut h = checker();
+    for _ in 0..2_000 {
+        assert!(h.check(&stream.next()).events.is_empty());
+    }
+    let last = 1.999;
+    // The board's timer finds no sample at 1 ms and 1.5 ms past the last:
+    // still within the allowed step (1.5 periods) ...
+    assert!(h.poll(last + 1e-3).is_empty());
+    assert!(h.poll(last + 1.5e-3 - 1e-9).is_empty());
+    // ... then overdue: one onset, however often it polls.
+    let e = h.poll(last + 1.6e-3);
+    assert!(e.contains(HealthEvent::Onset(K::TimeGap)) && e.len() == 1);
+    for k in 2..500 {
+        assert!(h.poll(last + f64::from(k) * 1e-3).is_empty());
+    }
+    assert!(h.is_active(K::TimeGap));
+    // Samples resume 0.5 s later: no second onset; cleared after 100.
+    let mut cleared = None;
+    for k in 0..200u32 {
+        let mut s = stream.next();
+        s.time_s = 2.5 + f64::from(k) * 1e-3;
+        let v = h.check(&s);
+        assert!(!v.events.contains(HealthEvent::Onset(K::TimeGap)));
+        if v.events.contains(HealthEvent::Cleared(K::TimeGap)) {
+            cleared = Some(k);
+        }
+    }
+    assert_eq!(cleared, Some(100));
+    assert_eq!(h.counters(K::TimeGap).onsets, 1);
+}
+
+#[test]
+fn bias_step_config_is_validated() {
+    let d = SensorHealthConfig::default();
+    let bad = [
+        (
+            SensorHealthConfig {
+                bias_step_window_s: 0.01, // < 16 samples at 1 kHz
+                ..d
+            },
+            ConfigError::BiasStepWindow,
+        ),
+        (
+            SensorHealthConfig {
+                bias_step_window_s: f32::NAN,
+                ..d
+            },
+            ConfigError::BiasStepWindow,
+        ),
+        (
+            SensorHealthConfig {
+                bias_step_tolerance_m_s2: 0.0,
+                ..d
+            },
+            ConfigError::BiasStepTolerance,
+        ),
+        (
+            SensorHealthConfig {
+                bias_step_accept_s: 0.5, // shorter than the 1 s window
+                ..d
+            },
+            ConfigError::BiasStepAccept,
+        ),
+    ];
+    for (c, e) in bad {
+        assert_eq!(c.validate(), Err(e));
+        assert_eq!(SensorHealth::new(&c).err(), Some(e));
     }
 }

@@ -45,6 +45,11 @@ pub struct MonitorArgs {
     /// Sensor model: adxl355 (noise, bias, 20-bit quantisation, ±2 g) or ideal.
     #[arg(long, value_name = "MODEL", default_value = "adxl355")]
     pub sensor: String,
+    /// The ADXL355's measurement range, ±g: 2, 4 or 8. On FRA class 4 track
+    /// at 70 km/h the bogie frame reaches about 2.8 g with gravity: ±2 g
+    /// clips there.
+    #[arg(long, value_name = "G", default_value_t = 2)]
+    pub range: u32,
     /// Scale one plant suspension element, e.g. `primary.damper.1=0` (repeatable).
     #[arg(long, value_name = "ELEMENT=SCALE", long_help = format!("Scale one plant suspension element (repeatable). Elements: {FAULT_NAMES}"))]
     pub fault: Vec<String>,
@@ -79,6 +84,8 @@ pub struct MonitorSummary {
     pub speed_kmh: f64,
     pub distance_m: f64,
     pub sensor: String,
+    /// The ADXL355's range, ±g.
+    pub sensor_range_g: u32,
     pub mismatch_pct: f64,
     pub seed: u64,
     pub faults: Vec<String>,
@@ -94,6 +101,8 @@ pub struct MonitorSummary {
     pub comfort: Vec<ComfortScore>,
     pub suspension_fault: Option<SuspensionScore>,
     pub sensor_fault_scores: Vec<SensorFaultScore>,
+    /// Every `sensor_fault` onset: (kind, time_s).
+    pub sensor_fault_events: Vec<(&'static str, f64)>,
 }
 
 /// Everything one `railmon monitor` run produced.
@@ -104,11 +113,17 @@ pub struct MonitorOutput {
     pub track: TrackProfile,
 }
 
-fn sensor_model(name: &str, seed: u64) -> Result<SensorModel, InputError> {
+fn sensor_model(name: &str, seed: u64, range_g: u32) -> Result<SensorModel, InputError> {
+    let range = Range::from_g(range_g).ok_or_else(|| {
+        InputError::option(
+            "--range",
+            format!("±{range_g} g is not an ADXL355 range: 2, 4 or 8"),
+        )
+    })?;
     match name {
         "ideal" => Ok(SensorModel::Ideal),
         "adxl355" => Ok(SensorModel::Adxl355(Adxl355::typical(
-            Range::G2,
+            range,
             ADXL355_DEFAULT_ODR_HZ,
             seed,
         ))),
@@ -137,7 +152,7 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         .iter()
         .map(|f| InjectedFault::parse(f))
         .collect::<Result<Vec<_>, _>>()?;
-    let sensor = sensor_model(&args.sensor, args.seed)?;
+    let sensor = sensor_model(&args.sensor, args.seed, args.range)?;
     let (track, source) = load_track(args.track.as_ref(), args.synthetic.as_deref())?;
     let (start, end) = crate::sim::TrackRail::new(&track).extent_m();
     let distance = match args.distance {
@@ -198,6 +213,7 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         speed_kmh: args.speed,
         distance_m: distance,
         sensor: args.sensor.clone(),
+        sensor_range_g: args.range,
         mismatch_pct: args.mismatch,
         seed: args.seed,
         faults: faults.iter().map(|f| f.name.clone()).collect(),
@@ -213,6 +229,16 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         track_d1,
         comfort,
         sensor_fault_scores,
+        sensor_fault_events: run
+            .events
+            .iter()
+            .filter_map(|e| match e.kind {
+                railmon_core::event::EventKind::SensorFault { kind } => {
+                    Some((kind.name(), e.time_s))
+                }
+                _ => None,
+            })
+            .collect(),
     };
     Ok(MonitorOutput {
         summary,
@@ -354,8 +380,15 @@ pub fn summary_table(s: &MonitorSummary) -> String {
     let mut o = String::new();
     let t = &s.track_d1;
     o += &format!(
-        "{} on {} at {} km/h, {} m, sensor {}, mismatch {} %, seed {}\n",
-        s.vehicle, s.track, s.speed_kmh, s.distance_m, s.sensor, s.mismatch_pct, s.seed
+        "{} on {} at {} km/h, {} m, sensor {} (±{} g), mismatch {} %, seed {}\n",
+        s.vehicle,
+        s.track,
+        s.speed_kmh,
+        s.distance_m,
+        s.sensor,
+        s.sensor_range_g,
+        s.mismatch_pct,
+        s.seed
     );
     o += &format!(
         "track D1: correlation {:.3}, r.m.s. error {:.1} % of {:.2} mm, 100 m section peak error max {} over {} sections\n",
@@ -386,14 +419,16 @@ pub fn summary_table(s: &MonitorSummary) -> String {
     }
     for f in &s.sensor_fault_scores {
         o += &format!(
-            "sensor fault {}@{}: detected {} as {}, D1 error after recovery {}\n",
+            "sensor fault {}@{}: detected {} as {}, D1 error after recovery {}, back within tolerance {}\n",
             f.kind,
             f.start_s,
             f.detected_after_s
                 .map_or("never".into(), |d| format!("after {d:.3} s")),
             f.reported_as.unwrap_or("-"),
             f.track_error_ratio_after
-                .map_or("-".into(), |r| format!("{:.1} %", 100.0 * r))
+                .map_or("-".into(), |r| format!("{:.1} %", 100.0 * r)),
+            f.recovered_after_s
+                .map_or("never".into(), |r| format!("{r:.2} s after its end"))
         );
     }
     o += &format!("{} events, {} resets\n", s.events, s.resets);

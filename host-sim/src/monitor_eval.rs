@@ -13,7 +13,9 @@
 //! - Suspension: the first `suspension_fault` event (element, fraction,
 //!   distance).
 //! - Sensor faults: for each injected fault, the delay to the first matching
-//!   `sensor_fault` event, and the D1 error ratio in the 5 s..25 s after it.
+//!   `sensor_fault` event, the D1 error ratio in the 5 s..25 s after it, and
+//!   the time after its end from which the D1 error stays within tolerance
+//!   ([`recovery_time`]).
 
 use crate::monitor_run::{InjectedFault, Point, RunOutput};
 use railmon_core::event::{EventKind, FloorPoint};
@@ -24,6 +26,17 @@ use serde::Serialize;
 pub const TRACK_WARMUP_M: f64 = 50.0;
 /// Time after an injected fault excluded from the main track figures, s.
 pub const RECOVERY_S: f64 = 5.0;
+/// Issue 5's D1 r.m.s. error tolerance, as a fraction of the truth's D1
+/// r.m.s.: the yardstick of "back within tolerance" after a sensor fault.
+pub const RECOVERY_TOLERANCE: f64 = 0.25;
+/// Window of the rolling D1 error r.m.s. that judges recovery, s.
+pub const RECOVERY_WINDOW_S: f64 = 1.0;
+/// How long after a fault's end recovery is watched, s.
+pub const RECOVERY_HORIZON_S: f64 = 25.0;
+/// A pause this long in the D1 output (no estimate: the monitor stopped or
+/// restarts) counts as out of tolerance, s (the D1 grid at 20 km/h is a
+/// sample every 45 ms).
+pub const RECOVERY_MAX_GAP_S: f64 = 0.2;
 
 #[derive(Debug, Clone, Serialize)]
 pub struct TrackScore {
@@ -82,6 +95,55 @@ pub struct SensorFaultScore {
     pub reported_as: Option<&'static str>,
     /// D1 r.m.s. error ratio from 5 s to 25 s after the fault ended.
     pub track_error_ratio_after: Option<f64>,
+    /// Time after the fault's end from which the D1 error stays within
+    /// tolerance up to the horizon, s ([`recovery_time`]); `None` when it
+    /// never settles or the run ends too soon.
+    pub recovered_after_s: Option<f64>,
+}
+
+/// Time after `end_s` from which the D1 error, as an r.m.s. over a centred
+/// window of [`RECOVERY_WINDOW_S`], stays at or below
+/// [`RECOVERY_TOLERANCE`] × `true_rms` until `end_s + ` [`RECOVERY_HORIZON_S`],
+/// with no pause in the output longer than [`RECOVERY_MAX_GAP_S`] (a monitor
+/// that says nothing has not recovered). `points` are `(time_s, error)` in
+/// time order. 0 when the error never
+/// leaves the tolerance after the end; `None` when the run does not reach
+/// the horizon or the error is still out at the horizon.
+pub fn recovery_time(points: &[(f64, f64)], end_s: f64, true_rms: f64) -> Option<f64> {
+    let horizon = end_s + RECOVERY_HORIZON_S;
+    if points.last().is_none_or(|p| p.0 < horizon) || true_rms.is_nan() || true_rms <= 0.0 {
+        return None;
+    }
+    let limit = RECOVERY_TOLERANCE * true_rms;
+    let half = 0.5 * RECOVERY_WINDOW_S;
+    // Prefix sums of error² for O(1) windows.
+    let mut prefix = Vec::with_capacity(points.len() + 1);
+    prefix.push(0.0);
+    for p in points {
+        let last = *prefix.last().unwrap_or(&0.0);
+        prefix.push(last + p.1 * p.1);
+    }
+    let lower = |t: f64| points.partition_point(|p| p.0 < t);
+    let mut last_bad: Option<f64> = None;
+    let (first, stop) = (lower(end_s), lower(horizon));
+    let mut prev_t = end_s;
+    for (i, p) in points.iter().enumerate().take(stop).skip(first) {
+        if p.0 - prev_t > RECOVERY_MAX_GAP_S {
+            last_bad = Some(p.0);
+        }
+        prev_t = p.0;
+        let (a, b) = (lower(p.0 - half), lower(p.0 + half).max(i + 1));
+        let n = (b - a) as f64;
+        let r = ((prefix[b] - prefix[a]) / n).sqrt();
+        if r > limit {
+            last_bad = Some(p.0);
+        }
+    }
+    match last_bad {
+        None => Some(0.0),
+        Some(t) if t + half >= horizon => None,
+        Some(t) => Some(t - end_s),
+    }
 }
 
 fn in_fault_window(t: f64, faults: &[InjectedFault]) -> bool {
@@ -303,7 +365,13 @@ pub fn sensor_fault_scores(
                 .filter(|p| p.time_s >= end + RECOVERY_S && p.time_s < end + RECOVERY_S + 20.0)
                 .map(|p| p.est - p.truth)
                 .collect();
+            let errors: Vec<(f64, f64)> = pairs
+                .iter()
+                .filter(|p| p.time_s >= f.start_s)
+                .map(|p| (p.time_s, p.est - p.truth))
+                .collect();
             SensorFaultScore {
+                recovered_after_s: recovery_time(&errors, end, true_rms),
                 kind: f.kind.name(),
                 start_s: f.start_s,
                 duration_s: f.duration_s,

@@ -343,6 +343,12 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
             while let Some(ev) = monitor.pop_event() {
                 events.push(ev);
             }
+        } else {
+            // The board's sampling timer fires and finds no sample.
+            monitor.poll(t);
+            while let Some(ev) = monitor.pop_event() {
+                events.push(ev);
+            }
         }
         // The plant's own steps to the next sample, inputs held over each.
         for j in 0..sub {

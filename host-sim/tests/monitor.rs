@@ -12,10 +12,14 @@ struct Cli {
 }
 
 fn args(extra: &[&str]) -> MonitorArgs {
+    args_on("fra:5,track_length=1200,seed=3", extra)
+}
+
+fn args_on(track: &str, extra: &[&str]) -> MonitorArgs {
     let mut v = vec![
         "railmon",
         "--synthetic",
-        "fra:5,track_length=1200,seed=3",
+        track,
         "--speed",
         "40",
         "--seed",
@@ -46,25 +50,96 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
     assert_eq!(s.resets, 0);
 }
 
+/// One injected kind, alone, at 10 s for 1 s on FRA 5 at 40 km/h (ADXL355
+/// on ±4 g): reported within 1 s as a kind that names it (issue 5's target;
+/// measured ≤ 0.59 s over the whole grid of `scripts/evaluate_sensor_faults.py`),
+/// D1 error back within tolerance (1 s r.m.s. ≤ 25 % of the truth's) within
+/// 7 s of the end (target 5 s; measured ≤ 3.5 s here), and the D1 error from
+/// 5 s to 25 s after the end below 25 %. One test per kind keeps each short.
+fn assert_fault_reported_and_recovered(kind: &str) {
+    let fault = format!("{kind}@10+1");
+    let a = args_on(
+        "fra:5,track_length=460,seed=3",
+        &["--range", "4", "--sensor-fault", &fault],
+    );
+    let out = monitor(&a, false).unwrap();
+    let scores = &out.summary.sensor_fault_scores;
+    assert_eq!(scores.len(), 1);
+    let f = &scores[0];
+    let d = f.detected_after_s.unwrap_or(f64::INFINITY);
+    let rec = f.recovered_after_s.unwrap_or(f64::INFINITY);
+    let after = f.track_error_ratio_after.unwrap_or(f64::INFINITY);
+    eprintln!(
+        "{kind}: reported after {d:.3} s as {:?}, back within tolerance {rec:.2} s after the end, \
+         D1 error after {:.1} %",
+        f.reported_as,
+        100.0 * after
+    );
+    assert!(d <= 1.0, "{kind} reported after {d} s");
+    assert!(
+        rec <= 7.0,
+        "{kind}: back within tolerance {rec} s after the end"
+    );
+    assert!(after < 0.25, "{kind}: D1 error {after} after recovery");
+}
+
 #[test]
-fn injected_sensor_faults_are_reported_within_a_second_and_the_track_recovers() {
-    let out = monitor(
-        &args(&[
-            "--sensor-fault",
-            "stuck@30",
-            "--sensor-fault",
-            "nan@60+0.5",
-            "--sensor-fault",
-            "missing@80+0.3",
-        ]),
-        false,
-    )
-    .unwrap();
-    for f in &out.summary.sensor_fault_scores {
-        let d = f.detected_after_s.unwrap_or(f64::INFINITY);
-        assert!(d <= 1.0, "{} detected after {d} s", f.kind);
-        let after = f.track_error_ratio_after.unwrap();
-        assert!(after < 0.25, "{}: D1 error {after} after recovery", f.kind);
-    }
-    assert!(out.summary.track_d1.correlation > 0.9);
+fn stuck_sensor_is_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("stuck");
+}
+
+#[test]
+fn saturation_is_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("saturation");
+}
+
+#[test]
+fn missing_samples_are_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("missing");
+}
+
+#[test]
+fn nan_samples_are_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("nan");
+}
+
+#[test]
+fn bus_errors_are_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("bus");
+}
+
+#[test]
+fn bias_step_is_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("bias");
+}
+
+#[test]
+fn unknown_speed_is_reported_and_the_track_recovers() {
+    assert_fault_reported_and_recovered("speed");
+}
+
+/// The recovery yardstick itself, on made-up errors: a 1 s burst of large
+/// error ending 2 s after the fault, then small error: recovered when the
+/// centred 1 s window no longer touches the burst (2.5 s); a pause in the
+/// output counts as not recovered; a run shorter than the horizon gives none.
+#[test]
+fn recovery_time_is_when_the_rolling_error_last_leaves_the_tolerance() {
+    use railmon_sim::monitor_eval::recovery_time;
+    let dt = 0.01;
+    let series = |gap: Option<(f64, f64)>| -> Vec<(f64, f64)> {
+        (0..4000)
+            .map(|i| i as f64 * dt)
+            .filter(|t| gap.is_none_or(|(a, b)| *t < a || *t >= b))
+            .map(|t| (t, if (1.0..2.0).contains(&t) { 1.0 } else { 0.01 }))
+            .collect()
+    };
+    // Tolerance 0.25 × 0.4 = 0.1: the window centred at t holds a share
+    // (2.0 − (t − 0.5)) of burst with error 1: r.m.s. > 0.1 while that share
+    // exceeds about 1 %, i.e. until t ≈ 2.49 s.
+    let r = recovery_time(&series(None), 0.0, 0.4).unwrap();
+    assert!((r - 2.49).abs() < 0.02, "{r}");
+    let r = recovery_time(&series(Some((10.0, 10.5))), 0.0, 0.4).unwrap();
+    assert!((r - 10.5).abs() < 0.02, "{r}");
+    assert_eq!(recovery_time(&series(None)[..2000], 0.0, 0.4), None);
+    assert_eq!(recovery_time(&series(None), 3.0, 0.4), Some(0.0));
 }
