@@ -132,7 +132,9 @@ pub struct ObserverConfig {
     /// Bandwidth of the averaged measurement noise, Hz (half the observer
     /// rate for a block average).
     pub noise_bandwidth_hz: f64,
-    /// Model-error floor added to the measurement noise, m/s² r.m.s.
+    /// Model-error floor added to the measurement noise, m/s² r.m.s.: what
+    /// the bogie frame feels that vertical6 does not model (wheelset and
+    /// contact modes, the bogie's longitudinal motion). Default 0.01 m/s².
     pub model_error_m_s2: f64,
     /// Bias random walk, m/s²/√s.
     pub bias_walk: f64,
@@ -150,13 +152,23 @@ pub struct ObserverConfig {
 impl ObserverConfig {
     /// ADXL355 noise, FRA class 5 track level (`k A_v Ω_c²` with `k = 0.25`,
     /// `A_v = 0.2095 cm²·rad/m`, `Ω_c = 0.8245 rad/m`), German `Ω_r`, `Ω_c`.
+    ///
+    /// The model-error floor, 0.01 m/s², is measured, not assumed: on a
+    /// half12 plant (bogie and wheelsets free longitudinally, primary
+    /// longitudinal modes at 12.7 and 17.2 Hz) the forward axis carries
+    /// 0.06 m/s² r.m.s. of longitudinal acceleration that vertical6 cannot
+    /// explain; with a 1 mm/s² floor its normalised innovation squared
+    /// averaged 392 and the filter reset as diverged every 2 s (FRA 5,
+    /// 40 km/h). At 0.01 it runs through, and on the vertical10
+    /// grid D1 and comfort errors fell too (worst D1 r.m.s. error 21 % →
+    /// 17 %); 0.03 was worse again (25 %).
     pub const DEFAULT: Self = Self {
         mount_x_m: 0.0,
         mount_h_m: 0.0,
         rate_hz: 250.0,
         noise_density: 25e-6 * G,
         noise_bandwidth_hz: 125.0,
-        model_error_m_s2: 0.001,
+        model_error_m_s2: 0.01,
         bias_walk: 1e-5,
         track_level: 0.25 * 0.2095e-4 * 0.8245 * 0.8245,
         omega_r: 0.0206,
