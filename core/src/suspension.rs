@@ -103,15 +103,19 @@ pub struct SuspensionConfig {
     /// Each step's log-likelihood is clipped below at this, so one outlier
     /// cannot decide.
     pub min_step_log_likelihood: f32,
+    /// The best element's best hypothesis must also beat every other
+    /// element's best by this margin (isolation), nats.
+    pub isolation: f32,
 }
 
 impl SuspensionConfig {
     pub const DEFAULT: Self = Self {
         window_m: 300.0,
         warmup_m: 100.0,
-        threshold: 3000.0,
+        threshold: 300.0,
         fault_fraction: 0.75,
         min_step_log_likelihood: -25.0,
+        isolation: 1000.0,
     };
 }
 
@@ -211,6 +215,18 @@ impl SuspensionHealth {
         }
         let e = (best - 1) / FRACTIONS.len();
         let base = 1 + e * FRACTIONS.len();
+        // Isolation: the runner-up among the other elements.
+        let runner_up = l
+            .iter()
+            .enumerate()
+            .skip(1)
+            .filter(|(i, _)| (i - 1) / FRACTIONS.len() != e)
+            .map(|(_, &v)| v)
+            .fold(f32::NEG_INFINITY, f32::max);
+        let separation = l[best] - runner_up;
+        if separation.is_nan() || separation <= self.config.isolation {
+            return None;
+        }
         let fraction = interpolate_fraction(l[0], l[base], l[base + 1]);
         (fraction < self.config.fault_fraction).then_some(Finding {
             element: ELEMENTS[e],

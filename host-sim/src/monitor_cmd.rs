@@ -42,13 +42,13 @@ pub struct MonitorArgs {
     /// Vehicle file (TOML).
     #[arg(long, value_name = "FILE")]
     pub vehicle: Option<PathBuf>,
-    /// Sensor model: adxl355 (noise, bias, 20-bit quantisation, ±2 g) or ideal.
+    /// Sensor model: adxl355 (noise, bias, 20-bit quantisation, range) or ideal.
     #[arg(long, value_name = "MODEL", default_value = "adxl355")]
     pub sensor: String,
-    /// The ADXL355's measurement range, ±g: 2, 4 or 8. On FRA class 4 track
-    /// at 70 km/h the bogie frame reaches about 2.8 g with gravity: ±2 g
-    /// clips there.
-    #[arg(long, value_name = "G", default_value_t = 2)]
+    /// The ADXL355's measurement range, ±g: 2, 4 or 8 (default: the board's,
+    /// 8). On FRA class 4 track at 70 km/h the bogie frame reaches about
+    /// 2.8 g with gravity: ±2 g clips there.
+    #[arg(long, value_name = "G", default_value_t = railmon_firmware::board_config::RANGE_G)]
     pub range: u32,
     /// Scale one plant suspension element, e.g. `primary.damper.1=0` (repeatable).
     #[arg(long, value_name = "ELEMENT=SCALE", long_help = format!("Scale one plant suspension element (repeatable). Elements: {FAULT_NAMES}"))]
@@ -103,6 +103,21 @@ pub struct MonitorSummary {
     pub sensor_fault_scores: Vec<SensorFaultScore>,
     /// Every `sensor_fault` onset: (kind, time_s).
     pub sensor_fault_events: Vec<(&'static str, f64)>,
+    /// Suspension bank diagnostics: each fault hypothesis's mean
+    /// log-likelihood margin over the healthy one in steady state (see
+    /// `RunOutput::suspension_margins`); empty for runs under 3 windows.
+    pub suspension_margins: Vec<HypothesisMargin>,
+}
+
+/// One hypothesis's steady-state evidence against the healthy one.
+#[derive(Debug, Clone, Serialize)]
+pub struct HypothesisMargin {
+    pub element: String,
+    pub fraction: f32,
+    /// Mean `L_h − L_0`, nats.
+    pub margin: f32,
+    /// The same as a rate, nats per metre (margin / forgetting window).
+    pub rate_per_m: f32,
 }
 
 /// Everything one `railmon monitor` run produced.
@@ -207,7 +222,25 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
     let track_d1 = track_score(&d1, &sensor_faults);
     let (comfort_rows, comfort) = comfort_score(&run, config.comfort_interval_s);
     let sensor_fault_scores = sensor_fault_scores(&run, &d1, &sensor_faults, track_d1.true_rms_m);
+    let window_m = config.suspension.window_m;
+    let suspension_margins = run
+        .suspension_margins
+        .map(|(m, _)| {
+            (1..railmon_core::suspension::HYPOTHESES)
+                .filter_map(|h| {
+                    let (id, fraction) = railmon_core::suspension::hypothesis(h)?;
+                    Some(HypothesisMargin {
+                        element: id.to_string(),
+                        fraction,
+                        margin: m[h],
+                        rate_per_m: m[h] / window_m,
+                    })
+                })
+                .collect()
+        })
+        .unwrap_or_default();
     let summary = MonitorSummary {
+        suspension_margins,
         vehicle: vehicle.name.clone(),
         track: source,
         speed_kmh: args.speed,

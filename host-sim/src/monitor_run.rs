@@ -185,6 +185,12 @@ pub struct RunOutput {
     pub samples: usize,
     pub counters: railmon_core::monitor::Counters,
     pub plant_dt_s: f64,
+    /// Mean log-likelihood margin of each hypothesis over the healthy one
+    /// (`L_h − L_0` of the bank's forgotten sums, sampled every 10 m once
+    /// three forgetting windows have run, so the sums are in their steady
+    /// state `≈ r_h · window` with `r_h` the evidence rate per metre), and
+    /// the number of samples; `None` for a run too short.
+    pub suspension_margins: Option<([f32; railmon_core::suspension::HYPOTHESES], usize)>,
 }
 
 /// The scenario of a run.
@@ -275,6 +281,10 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     let mut events = Vec::new();
     let mut x = [0.0; S];
     let mut stuck: Option<[f32; 3]> = None;
+    let window_m = f64::from(s.design.config.suspension.window_m);
+    let mut margin_sum = [0.0f64; railmon_core::suspension::HYPOTHESES];
+    let mut margin_n = 0usize;
+    let mut next_margin_m = 3.0 * window_m;
     let progress_every = (steps / 100).max(1);
     for k in 0..=steps {
         let t = k as f64 * period;
@@ -331,6 +341,14 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
             let out = monitor.push(&sample);
             if out.estimated {
                 let e = monitor.estimate();
+                if e.settled && e.distance_m >= next_margin_m {
+                    next_margin_m = e.distance_m + 10.0;
+                    let l = monitor.log_likelihoods();
+                    for (m, &lh) in margin_sum.iter_mut().zip(l) {
+                        *m += f64::from(lh - l[0]);
+                    }
+                    margin_n += 1;
+                }
                 points.push(Point {
                     time_s: e.time_s,
                     distance_m: e.distance_m,
@@ -376,5 +394,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         samples: steps + 1,
         counters: monitor.counters(),
         plant_dt_s: dt,
+        suspension_margins: (margin_n > 0)
+            .then(|| (margin_sum.map(|m| (m / margin_n as f64) as f32), margin_n)),
     })
 }
