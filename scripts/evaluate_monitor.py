@@ -7,8 +7,8 @@ Prints a Markdown table per case and the worst figures against the targets.
 Usage: python3 scripts/evaluate_monitor.py [--seeds N] [--length M] [--range G]
 (needs a release build: cargo build --release -p railmon-sim; the binary is
 $RAILMON, else $CARGO_TARGET_DIR/release/railmon, else target/release/railmon).
---range is the ADXL355's range (default 2 g, which clips on FRA 4 at 70 km/h:
-the bogie frame reaches about 2.8 g there)."""
+--range is the ADXL355's range (default 8 g, the board's; 2 g clips on FRA 4
+at 70 km/h: the bogie frame reaches about 2.8 g there)."""
 import argparse, json, os, subprocess, sys
 
 TRACKS = ["fra:4", "fra:5", "fra:6", "german:low", "german:high"]
@@ -33,7 +33,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--length", type=float, default=2000)
-    ap.add_argument("--range", type=int, default=2, help="ADXL355 range, g: 2, 4 or 8")
+    ap.add_argument("--range", type=int, default=8, help="ADXL355 range, g: 2, 4 or 8")
     a = ap.parse_args()
     worst = {"corr": 1.0, "rms": 0.0, "peak": 0.0, "wb0": 0.0, "wb10": 0.0, "false": 0}
     print("| track | km/h | mismatch % | seeds | D1 corr (min) | D1 rms err % (max) "

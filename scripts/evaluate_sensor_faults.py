@@ -64,9 +64,9 @@ def main():
     ap.add_argument("--duration", type=float, default=1.0, help="fault duration, s")
     ap.add_argument("--length", type=float, default=10000, help="healthy run length, m")
     ap.add_argument("--jobs", type=int, default=1)
-    ap.add_argument("--range", type=int, default=4,
-                    help="ADXL355 range, g (default 4: at 2 g the sensor really clips on FRA 4 "
-                         "at 70 km/h, which is a saturation fault of its own)")
+    ap.add_argument("--range", type=int, default=8,
+                    help="ADXL355 range, g (default 8, the board's: at 2 g the sensor really "
+                         "clips on FRA 4 at 70 km/h, which is a saturation fault of its own)")
     a = ap.parse_args()
     global RANGE_G
     RANGE_G = a.range

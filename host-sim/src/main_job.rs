@@ -60,7 +60,7 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         preset: Some("aalrt".into()),
         vehicle: None,
         sensor: "adxl355".into(),
-        range: 2,
+        range: railmon_firmware::board_config::RANGE_G,
         fault: Vec::new(),
         sensor_fault: Vec::new(),
         mismatch: 0.0,
