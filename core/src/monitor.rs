@@ -213,7 +213,10 @@ impl MonitorDesign {
             (m.wheel_x[0] - m.wheel_x[2]) as f32,
             (m.wheel_x[0] - m.wheel_x[3]) as f32,
         ];
-        if !RearInputs::fits(rear_lags_m) {
+        let bogie = [rear_lags_m[0]; observer::LAGS];
+        if !RearInputs::<{ observer::REAR_CAPACITY }>::fits(rear_lags_m)
+            || !RearInputs::<{ observer::BOGIE_LINE_CAPACITY }>::fits(bogie)
+        {
             return Err(ConfigError::VehicleTooLong);
         }
         let bogie_x = 0.5 * (m.wheel_x[0] + m.wheel_x[1]);
@@ -301,6 +304,14 @@ pub struct Monitor<'d> {
     health: SensorHealth,
     filters: [Filter; HYPOTHESES],
     rear: RearInputs,
+    /// Each faulted hypothesis's own past rail under wheelset 1, read back
+    /// as the rail under wheelset 2 (its bogie-1 chord); the rail under
+    /// bogie 2 stays the healthy estimate. Fed the healthy filter's rail
+    /// instead, a faulted hypothesis is charged for the healthy model's rail
+    /// under wheelset 2: with it, a broken primary spring 1 scored +0.6
+    /// nats/m over healthy, and primary.spring.2 at 0.5 more (misnamed).
+    /// Index 0 (healthy) is unused.
+    rear_bogie: [RearInputs<{ observer::BOGIE_LINE_CAPACITY }>; HYPOTHESES],
     track: TrackQuality,
     /// Monitor distance at the track analysis' first sample.
     track_origin_m: Option<f64>,
@@ -346,6 +357,9 @@ impl<'d> Monitor<'d> {
             health: SensorHealth::new(&c.health).map_err(ConfigError::Health)?,
             filters: core::array::from_fn(|h| Filter::new(&design.bank[h], v0)),
             rear: RearInputs::new(design.rear_lags_m),
+            rear_bogie: core::array::from_fn(|_| {
+                RearInputs::new([design.rear_lags_m[0]; observer::LAGS])
+            }),
             track: TrackQuality::from_design(&design.track),
             track_origin_m: None,
             comfort: [comfort(), comfort(), comfort()],
@@ -568,6 +582,9 @@ impl<'d> Monitor<'d> {
             f.reset();
         }
         self.rear.clear();
+        for r in &mut self.rear_bogie {
+            r.clear();
+        }
         self.suspension.restart();
         self.nis_mean = 2.0;
         self.bias_unset = true;
@@ -627,7 +644,13 @@ impl<'d> Monitor<'d> {
         for (h, (f, u)) in self.filters.iter_mut().zip(updates.iter_mut()).enumerate() {
             let d = &self.design.bank[h];
             f.schedule(d, speed);
-            *u = f.step(d, y.as_ref(), &known);
+            let mut own = known;
+            if h > 0 {
+                // [w₂, ẇ₂] from this hypothesis's own past rail.
+                let bogie = self.rear_bogie[h].known(speed);
+                own[..2].copy_from_slice(&bogie[..2]);
+            }
+            *u = f.step(d, y.as_ref(), &own);
             if h > 0 && !f.is_finite() {
                 f.reset();
                 *u = None;
@@ -651,6 +674,10 @@ impl<'d> Monitor<'d> {
         let x: [f32; STATES] = *self.filters[0].filtered();
         let rail = x[W1];
         self.rear.push(s, rail, x[W1_RATE], speed);
+        for (r, f) in self.rear_bogie.iter_mut().zip(&self.filters).skip(1) {
+            let xf = f.filtered();
+            r.push(s, xf[W1], xf[W1_RATE], speed);
+        }
         let floor = observer::floor_accelerations(&self.design.floor, &x, &known);
         let settled = t >= self.settle_until_s;
         let ds = (s - self.estimate.distance_m).max(0.0) as f32;

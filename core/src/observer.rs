@@ -774,6 +774,9 @@ pub const LAGS: usize = 3;
 
 /// Capacity of the [`RearInputs`] delay line, points.
 pub const REAR_CAPACITY: usize = 256;
+/// Points of a faulted hypothesis's own line for wheelset 2 (4.6 m at
+/// [`REAR_STEP_M`]: more than any light-rail bogie's wheelbase, 1.8–2.6 m).
+pub const BOGIE_LINE_CAPACITY: usize = 48;
 /// Spacing of the delay line, m.
 pub const REAR_STEP_M: f32 = 0.1;
 
@@ -782,9 +785,9 @@ pub const REAR_STEP_M: f32 = 0.1;
 /// read back `lag` metres later by linear interpolation. Reads before the
 /// line has filled give 0 (the rail's mean).
 #[derive(Clone, Debug, PartialEq)]
-pub struct RearInputs {
-    height: [f32; REAR_CAPACITY],
-    slope: [f32; REAR_CAPACITY],
+pub struct RearInputs<const N: usize = REAR_CAPACITY> {
+    height: [f32; N],
+    slope: [f32; N],
     /// Points written (total).
     written: u32,
     /// Distance of the next point to write, m.
@@ -794,18 +797,18 @@ pub struct RearInputs {
     last: Option<(f64, f32, f32)>,
 }
 
-impl RearInputs {
+impl<const N: usize> RearInputs<N> {
     /// Whether the lags fit in the line.
     pub fn fits(lags_m: [f32; LAGS]) -> bool {
         lags_m
             .iter()
-            .all(|&l| l.is_finite() && l > 0.0 && l < REAR_STEP_M * (REAR_CAPACITY as f32 - 2.0))
+            .all(|&l| l.is_finite() && l > 0.0 && l < REAR_STEP_M * (N as f32 - 2.0))
     }
 
     pub fn new(lags_m: [f32; LAGS]) -> Self {
         Self {
-            height: [0.0; REAR_CAPACITY],
-            slope: [0.0; REAR_CAPACITY],
+            height: [0.0; N],
+            slope: [0.0; N],
             written: 0,
             next_m: 0.0,
             lags_m,
@@ -828,16 +831,16 @@ impl RearInputs {
         if let Some((s0, w0, k0)) = self.last {
             // Write every grid point passed since the last estimate.
             let mut guard = 0;
-            while self.next_m <= s && s > s0 && guard < REAR_CAPACITY {
+            while self.next_m <= s && s > s0 && guard < N {
                 let t = ((self.next_m - s0) / (s - s0)) as f32;
-                let i = self.written as usize % REAR_CAPACITY;
+                let i = self.written as usize % N;
                 self.height[i] = lerp(w0, w, t);
                 self.slope[i] = lerp(k0, slope, t);
                 self.written = self.written.wrapping_add(1);
                 self.next_m += f64::from(REAR_STEP_M);
                 guard += 1;
             }
-            if guard == REAR_CAPACITY {
+            if guard == N {
                 // A jump longer than the line: start over from here.
                 self.next_m = s;
             }
@@ -859,7 +862,7 @@ impl RearInputs {
             let i0 = pos as u32;
             let t = pos - i0 as f32;
             let i1 = (i0 + 1).min(self.written - 1);
-            let (a, b) = (i0 as usize % REAR_CAPACITY, i1 as usize % REAR_CAPACITY);
+            let (a, b) = (i0 as usize % N, i1 as usize % N);
             out[2 * k] = lerp(self.height[a], self.height[b], t);
             out[2 * k + 1] = lerp(self.slope[a], self.slope[b], t) * v;
         }

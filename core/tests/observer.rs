@@ -266,16 +266,23 @@ fn fraction_interpolation_finds_a_parabola_vertex() {
 
 #[test]
 fn rear_inputs_return_what_was_written_lag_metres_back() {
-    use railmon_core::observer::RearInputs;
-    let mut r = RearInputs::new([2.5, 12.6, 15.1]);
+    use railmon_core::observer::{RearInputs, BOGIE_LINE_CAPACITY};
+    let mut r: RearInputs = RearInputs::new([2.5, 12.6, 15.1]);
+    // A faulted hypothesis's short line (wheelset 2 only): the same reading
+    // at its lag, wrapping its 48-point ring 90 times over the ramp.
+    let mut short = RearInputs::<BOGIE_LINE_CAPACITY>::new([2.5; 3]);
     let v = 10.0f32;
     // A ramp w = 0.001 s: the delayed height is the ramp lag metres back.
     for k in 0..4000 {
         let s = k as f64 * 0.011;
         r.push(s, 0.001 * s as f32, 0.001 * v, v);
+        short.push(s, 0.001 * s as f32, 0.001 * v, v);
     }
     let s_now = 3999.0 * 0.011;
     let known = r.known(v);
+    let bogie = short.known(v);
+    assert!((bogie[0] - known[0]).abs() < 1e-6 && (bogie[1] - known[1]).abs() < 1e-9);
+    assert!(!RearInputs::<BOGIE_LINE_CAPACITY>::fits([5.0; 3]), "4.6 m is the limit");
     for (i, lag) in [2.5f64, 12.6, 15.1].iter().enumerate() {
         let want = 0.001 * (s_now - lag);
         assert!(
