@@ -282,7 +282,10 @@ fn rear_inputs_return_what_was_written_lag_metres_back() {
     let known = r.known(v);
     let bogie = short.known(v);
     assert!((bogie[0] - known[0]).abs() < 1e-6 && (bogie[1] - known[1]).abs() < 1e-9);
-    assert!(!RearInputs::<BOGIE_LINE_CAPACITY>::fits([5.0; 3]), "4.6 m is the limit");
+    assert!(
+        !RearInputs::<BOGIE_LINE_CAPACITY>::fits([5.0; 3]),
+        "4.6 m is the limit"
+    );
     for (i, lag) in [2.5f64, 12.6, 15.1].iter().enumerate() {
         let want = 0.001 * (s_now - lag);
         assert!(
