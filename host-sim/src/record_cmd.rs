@@ -191,21 +191,7 @@ pub fn record(args: &RecordArgs) -> Result<Recorded, Failure> {
     let (model_range, range) = ranges(args.range)?;
     let mounting = parse_mounting(&args.mounting)?;
     let speed = Speed::constant_kmh(args.speed)?;
-    let stop = match (args.distance, args.duration) {
-        (Some(d), _) if !(d.is_finite() && d > 0.0) => {
-            return Err(
-                InputError::option("--distance", format!("must be positive, got {d}")).into(),
-            )
-        }
-        (_, Some(t)) if !(t.is_finite() && t > 0.0) => {
-            return Err(
-                InputError::option("--duration", format!("must be positive, got {t}")).into(),
-            )
-        }
-        (Some(d), _) => Stop::Distance(d),
-        (_, Some(t)) => Stop::Duration(t),
-        _ => Stop::ProfileEnd,
-    };
+    let stop = Stop::from_options(args.distance, args.duration)?;
     let (vehicle, kind) = args.vehicle.resolve()?;
     let (track, _) = load_track(args.track.as_ref(), args.synthetic.as_deref())?;
     let part = Adxl355::typical(model_range, odr_hz(odr), args.seed);

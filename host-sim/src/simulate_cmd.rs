@@ -208,21 +208,7 @@ pub fn simulate_with(
             )
         }
     };
-    let stop = match (args.distance, args.duration) {
-        (Some(d), _) if !(d.is_finite() && d > 0.0) => {
-            return Err(
-                InputError::option("--distance", format!("must be positive, got {d}")).into(),
-            )
-        }
-        (_, Some(t)) if !(t.is_finite() && t > 0.0) => {
-            return Err(
-                InputError::option("--duration", format!("must be positive, got {t}")).into(),
-            )
-        }
-        (Some(d), _) => Stop::Distance(d),
-        (_, Some(t)) => Stop::Duration(t),
-        _ => Stop::ProfileEnd,
-    };
+    let stop = Stop::from_options(args.distance, args.duration)?;
     let (track, track_source) = load_track(args.track.as_ref(), args.synthetic.as_deref())?;
     let mut any = AnyModel::build(kind, &vehicle)?;
     crate::with_model!(&mut any, |m, N, W, S, U| {

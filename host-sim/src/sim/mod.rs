@@ -43,6 +43,23 @@ pub enum Stop {
     ProfileEnd,
 }
 
+impl Stop {
+    /// From the `--distance M` and `--duration S` options (at most one is
+    /// given; neither means the profile's end).
+    pub fn from_options(distance: Option<f64>, duration: Option<f64>) -> Result<Self, InputError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let bad =
+            |option: &str, v: f64| InputError::option(option, format!("must be positive, got {v}"));
+        match (distance, duration) {
+            (Some(d), _) if !positive(d) => Err(bad("--distance", d)),
+            (_, Some(t)) if !positive(t) => Err(bad("--duration", t)),
+            (Some(d), _) => Ok(Stop::Distance(d)),
+            (_, Some(t)) => Ok(Stop::Duration(t)),
+            _ => Ok(Stop::ProfileEnd),
+        }
+    }
+}
+
 /// Everything a run needs besides the model and the track.
 #[derive(Debug, Clone)]
 pub struct RunSpec {
