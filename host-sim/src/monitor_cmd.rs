@@ -477,18 +477,16 @@ pub fn run_cmd(args: &MonitorArgs) -> Result<(), Failure> {
     if let Some(dir) = &args.out {
         write_outputs(dir, &out)?;
     }
-    if args.json {
-        let text = serde_json::to_string_pretty(&out.summary)
-            .map_err(|e| Failure::Other(e.to_string()))?;
-        println!("{text}");
-    } else {
-        print!("{}", summary_table(&out.summary));
-        if let Some(dir) = &args.out {
-            println!(
-                "Wrote {}/estimated_profile.csv, events.jsonl, comfort.csv, summary.json, monitor.png",
-                dir.display()
-            );
-        }
-    }
-    Ok(())
+    let wrote = args.out.as_ref().map(|dir| {
+        format!(
+            "Wrote {}/estimated_profile.csv, events.jsonl, comfort.csv, summary.json, monitor.png",
+            dir.display()
+        )
+    });
+    crate::output::print_summary(
+        &out.summary,
+        args.json,
+        || summary_table(&out.summary),
+        wrote,
+    )
 }

@@ -62,6 +62,27 @@ pub fn create_dir(dir: &Path) -> Result<(), Failure> {
         .map_err(|e| Failure::Other(format!("{}: cannot create directory: {e}", dir.display())))
 }
 
+/// Prints a command's result: its summary as JSON with `--json`, else its
+/// table and then the `wrote` line (the files written), if any.
+pub fn print_summary(
+    summary: &impl serde::Serialize,
+    json: bool,
+    table: impl FnOnce() -> String,
+    wrote: Option<String>,
+) -> Result<(), Failure> {
+    if json {
+        let text =
+            serde_json::to_string_pretty(summary).map_err(|e| Failure::Other(e.to_string()))?;
+        println!("{text}");
+    } else {
+        print!("{}", table());
+        if let Some(line) = wrote {
+            println!("{line}");
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -157,20 +157,18 @@ pub fn load_track(
 /// Runs `railmon simulate`.
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
     let out = simulate(args)?;
-    if args.json {
-        let text = serde_json::to_string_pretty(&out.summary)
-            .map_err(|e| Failure::Other(e.to_string()))?;
-        println!("{text}");
-    } else {
-        print!("{}", summary_table(&out.summary));
-        if let Some(dir) = &args.out {
-            println!(
-                "\nWrote {}/timeseries.csv, summary.json, response.png, spectrum.png",
-                dir.display()
-            );
-        }
-    }
-    Ok(())
+    let wrote = args.out.as_ref().map(|dir| {
+        format!(
+            "\nWrote {}/timeseries.csv, summary.json, response.png, spectrum.png",
+            dir.display()
+        )
+    });
+    crate::output::print_summary(
+        &out.summary,
+        args.json,
+        || summary_table(&out.summary),
+        wrote,
+    )
 }
 
 /// Validates the options, runs the model and writes the requested files.
