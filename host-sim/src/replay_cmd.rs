@@ -16,7 +16,7 @@ use crate::error::{Failure, InputError};
 use clap::Args;
 use railmon_core::frame::FrameBody;
 use railmon_core::monitor::MonitorDesign;
-use railmon_firmware::adxl355::{Adxl355, Config, OutputDataRate, Range, SelfTestConfig};
+use railmon_firmware::adxl355::{Adxl355, SelfTestConfig};
 use railmon_firmware::board_config;
 use railmon_firmware::board_loop::{NoWatchdog, Reporter, SensorLoop};
 use railmon_firmware::recording::{Header, Recording};
@@ -56,32 +56,10 @@ pub struct ReplaySummary {
     pub sensor_faults: u32,
 }
 
-/// The board's range as the driver's type.
-fn board_range() -> Range {
-    match board_config::RANGE_G {
-        2 => Range::G2,
-        4 => Range::G4,
-        _ => Range::G8,
-    }
-}
-
 /// Refuses a recording the board would refuse.
 pub fn check_header(path: &std::path::Path, h: &Header) -> Result<(), InputError> {
-    if h.odr != OutputDataRate::Hz1000 || h.range != board_range() {
-        return Err(InputError::new(
-            path,
-            None,
-            Some("header"),
-            format!(
-                "recorded at {:?}, {:?}; the board runs 1000 Hz, ±{g} g \
-                 (railmon record --odr 1000 --range {g})",
-                h.odr,
-                h.range,
-                g = board_config::RANGE_G
-            ),
-        ));
-    }
-    Ok(())
+    board_config::check_recording(h)
+        .map_err(|e| InputError::new(path, None, Some("header"), e.to_string()))
 }
 
 /// Replays `bytes` (a recording read from `path`); returns the frames and
@@ -114,8 +92,7 @@ pub fn replay(
         let spi = ReplaySpi::new(recording)
             .with_faults(faults)
             .map_err(|e| InputError::option("--fault", e.to_string()))?;
-        let config =
-            Config::new(board_range(), OutputDataRate::Hz1000).with_mounting(header.mounting);
+        let config = board_config::sensor_config(header.mounting);
         let mut driver = Adxl355::new(&spi, NoDelay, config);
         driver
             .init()

@@ -21,7 +21,7 @@ mod board {
 
     use cortex_m_rt::entry;
     use railmon_core::frame::{FrameBody, FrameDecoder, FrameEncoder, MAX_FRAME_LEN};
-    use railmon_firmware::adxl355::{Adxl355, Config, OutputDataRate, Range, SelfTestConfig};
+    use railmon_firmware::adxl355::{Adxl355, SelfTestConfig};
     use railmon_firmware::board_loop::{Reporter, SensorLoop, StepOutcome, Watchdog};
     use railmon_firmware::design::DESIGN;
     use railmon_firmware::event_log::{BlockingFlash, EventLog};
@@ -134,28 +134,15 @@ mod board {
         };
         let load_ticks = ticks.now() - load_start;
         let header = *recording.header();
-        let board_range = match board_config::RANGE_G {
-            2 => Range::G2,
-            4 => Range::G4,
-            _ => Range::G8,
-        };
-        if header.odr != OutputDataRate::Hz1000 || header.range != board_range {
-            fail(format_args!(
-                "{path}: recorded at {:?}, {:?}; the board runs 1000 Hz, ±{} g \
-                 (railmon record --odr 1000 --range {})",
-                header.odr,
-                header.range,
-                board_config::RANGE_G,
-                board_config::RANGE_G
-            ));
+        if let Err(e) = board_config::check_recording(&header) {
+            fail(format_args!("{path}: {e}"));
         }
         let replay = match ReplaySpi::new(recording).with_faults(&args.faults) {
             Ok(r) => r,
             Err(e) => fail(format_args!("{e}")),
         };
 
-        let config =
-            Config::new(board_range, OutputDataRate::Hz1000).with_mounting(header.mounting);
+        let config = board_config::sensor_config(header.mounting);
         let mut driver = Adxl355::new(&replay, NoDelay, config);
         if let Err(e) = driver.init() {
             fail(format_args!("ADXL355 init: {e}"));

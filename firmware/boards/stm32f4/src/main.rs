@@ -45,9 +45,7 @@ mod board {
     use embedded_hal::delay::DelayNs;
     use embedded_hal_bus::spi::ExclusiveDevice;
     use railmon_core::frame::{FrameBody, FrameEncoder, MAX_FRAME_LEN};
-    use railmon_firmware::adxl355::{
-        Adxl355, Config, Mounting, OutputDataRate, Range, SelfTestConfig,
-    };
+    use railmon_firmware::adxl355::{Adxl355, Mounting, OutputDataRate, SelfTestConfig};
     use railmon_firmware::board_config;
     use railmon_firmware::board_loop::{Reporter, SensorLoop, Stamp, StampSource, Watchdog};
     use railmon_firmware::design::DESIGN;
@@ -67,7 +65,7 @@ mod board {
     /// Core clock, Hz.
     const SYSCLK_HZ: u32 = 84_000_000;
     /// The sensor's data rate.
-    const ODR: OutputDataRate = OutputDataRate::Hz1000;
+    const ODR: OutputDataRate = board_config::ODR;
     /// How the sensor sits on the bogie frame: its axes are the vehicle's
     /// (x forward, y left, z up). Change for another mounting.
     const MOUNTING: Mounting = Mounting::IDENTITY;
@@ -288,12 +286,7 @@ mod board {
             );
         }
 
-        let range = match board_config::RANGE_G {
-            2 => Range::G2,
-            4 => Range::G4,
-            _ => Range::G8,
-        };
-        let config = Config::new(range, ODR).with_mounting(MOUNTING);
+        let config = board_config::sensor_config(MOUNTING);
         let mut sensor = Adxl355::new(spi, SpiDelay, config);
         start_sensor(&mut sensor, &mut watchdog, &mut delay);
 
