@@ -647,8 +647,7 @@ impl<'d> Monitor<'d> {
             let mut own = known;
             if h > 0 {
                 // [w₂, ẇ₂] from this hypothesis's own past rail.
-                let bogie = self.rear_bogie[h].known(speed);
-                own[..2].copy_from_slice(&bogie[..2]);
+                own[..2].copy_from_slice(&self.rear_bogie[h].first(speed));
             }
             *u = f.step(d, y.as_ref(), &own);
             if h > 0 && !f.is_finite() {

@@ -848,25 +848,37 @@ impl<const N: usize> RearInputs<N> {
         self.last = Some((s, w, slope));
     }
 
-    /// `[w₃, ẇ₃, w₄, ẇ₄]` at speed `v`.
+    /// `[w₂, ẇ₂, w₃, ẇ₃, w₄, ẇ₄]` at speed `v`.
     pub fn known(&self, v: f32) -> [f32; KNOWN] {
         let mut out = [0.0; KNOWN];
-        for (k, &lag) in self.lags_m.iter().enumerate() {
-            // Newest point is written − 1 at next_m − step.
-            let back = lag / REAR_STEP_M;
-            let newest = self.written as f32 - 1.0;
-            let pos = newest - back + (self.since_newest() / REAR_STEP_M);
-            if pos < 0.0 || pos > newest {
-                continue;
-            }
-            let i0 = pos as u32;
-            let t = pos - i0 as f32;
-            let i1 = (i0 + 1).min(self.written - 1);
-            let (a, b) = (i0 as usize % N, i1 as usize % N);
-            out[2 * k] = lerp(self.height[a], self.height[b], t);
-            out[2 * k + 1] = lerp(self.slope[a], self.slope[b], t) * v;
+        for (pair, &lag) in out.chunks_exact_mut(2).zip(self.lags_m.iter()) {
+            pair.copy_from_slice(&self.at(lag, v));
         }
         out
+    }
+
+    /// `[w, ẇ]` of the first lag only (a faulted hypothesis's wheelset 2).
+    pub fn first(&self, v: f32) -> [f32; 2] {
+        self.at(self.lags_m[0], v)
+    }
+
+    /// `[w, ẇ]` `lag` metres back at speed `v` (0 before the line holds it).
+    fn at(&self, lag: f32, v: f32) -> [f32; 2] {
+        // Newest point is written − 1 at next_m − step.
+        let back = lag / REAR_STEP_M;
+        let newest = self.written as f32 - 1.0;
+        let pos = newest - back + (self.since_newest() / REAR_STEP_M);
+        if pos < 0.0 || pos > newest {
+            return [0.0; 2];
+        }
+        let i0 = pos as u32;
+        let t = pos - i0 as f32;
+        let i1 = (i0 + 1).min(self.written - 1);
+        let (a, b) = (i0 as usize % N, i1 as usize % N);
+        [
+            lerp(self.height[a], self.height[b], t),
+            lerp(self.slope[a], self.slope[b], t) * v,
+        ]
     }
 
     /// Distance run past the newest point written, m.

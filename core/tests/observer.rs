@@ -280,7 +280,7 @@ fn rear_inputs_return_what_was_written_lag_metres_back() {
     }
     let s_now = 3999.0 * 0.011;
     let known = r.known(v);
-    let bogie = short.known(v);
+    let bogie = short.first(v);
     assert!((bogie[0] - known[0]).abs() < 1e-6 && (bogie[1] - known[1]).abs() < 1e-9);
     assert!(
         !RearInputs::<BOGIE_LINE_CAPACITY>::fits([5.0; 3]),
