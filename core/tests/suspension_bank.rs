@@ -1,0 +1,175 @@
+//! The suspension bank on its own model. The vehicle is the observer's own
+//! vertical6 equations (exact zero-order-hold steps at 1 kHz), the sensor is
+//! exact, the rail under wheelsets 2–4 is given to the filters exactly, and
+//! the rail is a sum of sines drawn from a stated spectrum. Then a Kalman
+//! filter on the true model is the conditional-mean predictor, and the
+//! multiple-model ranking (Magill, IEEE TAC 10(4), 1965) must put the true
+//! hypothesis first: nothing else in the chain (plant, sensor model, delay
+//! line) can be blamed.
+//!
+//! The rail's spectrum is the variable. Drawn from the observer's own prior
+//! (`ObserverConfig::DEFAULT`'s shaping spectrum, waves to 300 rad/m) the
+//! ranking is right. Drawn from the same spectrum cut at 1 m wavelength, as
+//! railmon's generators make track, it is not: the sensor above wheelset 1
+//! reads the rail's velocity through primary damper 1 (feedthrough
+//! `c₁ (1/m_b + a²/I_b)` = 29 s⁻¹ on the AALRT car), the prior expects
+//! short-wave rail velocity the cut rail lacks, and the hypotheses with a
+//! weak damper 1, which expect less of it, predict the healthy vehicle
+//! better than the healthy model does. That open defect of issue 5 is the
+//! ignored test below.
+// Matrix assembly reads best with the indices of the equations.
+#![allow(clippy::needless_range_loop)]
+
+use railmon_core::event::{ElementId, ElementKind, ElementPart};
+use railmon_core::model::vertical6;
+use railmon_core::monitor::{MonitorConfig, MonitorDesign};
+use railmon_core::observer::{Filter, KNOWN};
+use railmon_core::presets::AALRT;
+use railmon_core::statespace::state_space;
+use railmon_core::suspension::{self, HYPOTHESES};
+
+const FS: f64 = 1000.0;
+const SPEED_M_S: f64 = 40.0 / 3.6;
+const RUN_M: f64 = 1500.0;
+/// Evidence is counted after this, s (the filters' start-up).
+const WARMUP_S: f64 = 20.0;
+
+/// The rail: sines `(k rad/m, amplitude m, phase)` with amplitudes
+/// `√(2 S(Ω) ΔΩ)` from the one-sided shaping spectrum of the default
+/// observer, log-spaced over `[0.005, omega_max]` rad/m.
+fn rail_waves(omega_max: f64) -> Vec<(f64, f64, f64)> {
+    let oc = railmon_core::observer::ObserverConfig::DEFAULT;
+    let (r, c, s) = (oc.omega_r, oc.omega_c, oc.omega_s);
+    let spectrum = |om: f64| {
+        let o2 = om * om;
+        oc.track_level * s * s / ((o2 + r * r) * (o2 + c * c) * (o2 + s * s))
+    };
+    let mut seed = 12345u64;
+    let mut uniform = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let n = 400;
+    let (lo, hi) = (0.005f64, omega_max);
+    let ratio = (hi / lo).ln();
+    (0..n)
+        .map(|i| {
+            let om = lo * (ratio * (i as f64 + uniform()) / n as f64).exp();
+            let d_om = om * ratio / n as f64;
+            let phase = 2.0 * std::f64::consts::PI * uniform();
+            (om, (2.0 * spectrum(om) * d_om).sqrt(), phase)
+        })
+        .collect()
+}
+
+/// Each hypothesis's log-likelihood gain over the healthy one, nats per
+/// metre, with the vehicle's `fault` (element, fraction) on `waves`.
+fn evidence(fault: Option<(ElementId, f32)>, waves: &[(f64, f64, f64)]) -> [f64; HYPOTHESES] {
+    let healthy = vertical6(&AALRT.params).unwrap();
+    let m = match fault {
+        Some((id, f)) => suspension::faulted(&healthy, id, f),
+        None => healthy.clone(),
+    };
+    let ss = state_space::<6, 4, 12, 8>(&m).unwrap();
+    let step = ss.discretise(1.0 / FS).unwrap();
+    let design = MonitorDesign::new(&MonitorConfig::new(AALRT.params, FS)).unwrap();
+    let (bank, oc) = (&design.bank, design.config.observer);
+    let decimation = design.decimation as usize;
+    let v = SPEED_M_S;
+    let mut filters: Vec<Filter> = bank.iter().map(|b| Filter::new(b, v as f32)).collect();
+    // Each wheel's sines as phasors, advanced by k v / fs per sample.
+    let lags: Vec<f64> = (0..4).map(|w| m.wheel_x[0] - m.wheel_x[w]).collect();
+    let mut phasors: Vec<Vec<(f64, f64)>> = lags
+        .iter()
+        .map(|lag| {
+            waves
+                .iter()
+                .map(|&(k, _, p)| ((p - k * lag).cos(), (p - k * lag).sin()))
+                .collect()
+        })
+        .collect();
+    let turns: Vec<(f64, f64)> = waves
+        .iter()
+        .map(|&(k, _, _)| ((k * v / FS).cos(), (k * v / FS).sin()))
+        .collect();
+    let (bz, bp) = (2, 3);
+    let mut x = [0.0; 12];
+    let mut y_sum = [0.0f64; 2];
+    let mut known_sum = [0.0f64; KNOWN];
+    let mut log_likelihood = [0.0f64; HYPOTHESES];
+    let samples = (RUN_M / v * FS) as usize;
+    for i in 0..samples {
+        let mut u = [0.0; 8];
+        for w in 0..4 {
+            let (mut h, mut slope) = (0.0, 0.0);
+            for ((c, s), &(k, a, _)) in phasors[w].iter().zip(waves) {
+                h += a * s;
+                slope += a * k * c;
+            }
+            u[w] = h;
+            u[4 + w] = slope * v;
+            for ((c, s), &(tc, ts)) in phasors[w].iter_mut().zip(&turns) {
+                (*c, *s) = (*c * tc - *s * ts, *s * tc + *c * ts);
+            }
+        }
+        let dx = ss.derivative(&x, &u);
+        y_sum[0] += dx[6 + bz] + oc.mount_x_m * dx[6 + bp];
+        y_sum[1] += railmon_core::GRAVITY * x[bp];
+        for (j, w) in (1..4).enumerate() {
+            known_sum[2 * j] += u[w];
+            known_sum[2 * j + 1] += u[4 + w];
+        }
+        if (i + 1) % decimation == 0 {
+            let n = decimation as f64;
+            let y = y_sum.map(|s| (s / n) as f32);
+            let known = known_sum.map(|s| (s / n) as f32);
+            (y_sum, known_sum) = ([0.0; 2], [0.0; KNOWN]);
+            let counted = i as f64 / FS > WARMUP_S;
+            for (h, f) in filters.iter_mut().enumerate() {
+                let update = f.step(&bank[h], Some(&y), &known).unwrap();
+                if counted {
+                    log_likelihood[h] += f64::from(update.log_likelihood);
+                }
+            }
+        }
+        x = step.step(&x, &u);
+    }
+    let counted_m = RUN_M - WARMUP_S * v;
+    log_likelihood.map(|l| (l - log_likelihood[0]) / counted_m)
+}
+
+const DAMPER_1: ElementId = ElementId::new(ElementKind::Primary, ElementPart::Damper, 1);
+
+fn check_ranking(waves: &[(f64, f64, f64)]) {
+    let healthy = evidence(None, waves);
+    let broken = evidence(Some((DAMPER_1, 0.05)), waves);
+    eprintln!("healthy vehicle: {healthy:.2?}\ndamper 1 at 5 %: {broken:.2?}");
+    // Measured on the prior's rail: at most +0.16 nats/m for any faulted
+    // hypothesis on the healthy vehicle (primary spring 2 at 50 %); +7.8 for
+    // damper 1 at 5 % on the faulted one (+5.0 for its 50 % hypothesis). On
+    // the rail cut at 1 m: +8.8 and +9.8, the same either way.
+    let worst = healthy[1..].iter().copied().fold(f64::MIN, f64::max);
+    assert!(
+        worst < 0.5,
+        "a faulted hypothesis gains {worst} nats/m on the healthy vehicle"
+    );
+    let best = (1..HYPOTHESES)
+        .max_by(|&a, &b| broken[a].total_cmp(&broken[b]))
+        .unwrap();
+    let (element, _) = suspension::hypothesis(best).unwrap();
+    assert_eq!(element, DAMPER_1, "best hypothesis {best}: {broken:?}");
+    assert!(broken[best] > 3.0, "only {} nats/m", broken[best]);
+}
+
+#[test]
+fn bank_ranks_the_true_hypothesis_first_on_a_rail_with_the_priors_spectrum() {
+    check_ranking(&rail_waves(300.0));
+}
+
+#[test]
+#[ignore = "open defect of issue 5: on rail without waves under 1 m the weak-damper-1 hypotheses win on the healthy vehicle"]
+fn bank_ranks_the_true_hypothesis_first_on_a_rail_without_short_waves() {
+    check_ranking(&rail_waves(2.0 * std::f64::consts::PI));
+}
