@@ -24,6 +24,23 @@ use railmon_core::VehicleParams;
 #[cfg(all(target_os = "none", feature = "qemu"))]
 pub mod qemu;
 
+/// The `main` a QEMU binary builds to on the host: it says where the binary
+/// runs and fails. Use once per binary, at top level, with its name.
+#[macro_export]
+macro_rules! host_stub {
+    ($name:literal) => {
+        #[cfg(not(target_os = "none"))]
+        fn main() -> ::std::process::ExitCode {
+            ::std::eprintln!(
+                "{} runs only on thumbv7em-none-eabihf under QEMU: run `cargo qemu` \
+                 (needs qemu-system-arm)",
+                $name
+            );
+            ::std::process::ExitCode::FAILURE
+        }
+    };
+}
+
 pub mod adxl355;
 pub mod board_loop;
 pub mod board_config {

@@ -19,8 +19,4 @@ mod board {
     }
 }
 
-#[cfg(not(target_os = "none"))]
-fn main() -> std::process::ExitCode {
-    eprintln!("qemu-fault runs only on thumbv7em-none-eabihf under QEMU");
-    std::process::ExitCode::FAILURE
-}
+railmon_firmware::host_stub!("qemu-fault");

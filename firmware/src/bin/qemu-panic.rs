@@ -27,8 +27,4 @@ mod board {
     }
 }
 
-#[cfg(not(target_os = "none"))]
-fn main() -> std::process::ExitCode {
-    eprintln!("qemu-panic runs only on thumbv7em-none-eabihf under QEMU");
-    std::process::ExitCode::FAILURE
-}
+railmon_firmware::host_stub!("qemu-panic");

@@ -304,11 +304,4 @@ mod board {
     }
 }
 
-#[cfg(not(target_os = "none"))]
-fn main() -> std::process::ExitCode {
-    eprintln!(
-        "the qemu firmware runs only on thumbv7em-none-eabihf under QEMU: \
-         run `cargo qemu` (needs qemu-system-arm)"
-    );
-    std::process::ExitCode::FAILURE
-}
+railmon_firmware::host_stub!("qemu");
