@@ -10,21 +10,19 @@ use criterion::{black_box, criterion_group, Criterion, Throughput};
 use railmon_core::comfort::{Weighting, WeightingFilter};
 use std::time::Instant;
 
+mod common;
+use common::Noise;
+
 const FS: f64 = 1000.0;
 /// One second of triaxial samples at 1 kHz.
 const N: usize = 1000;
 
 fn input() -> Vec<[f32; 3]> {
     // Deterministic broadband-ish test signal with gravity on z.
-    let mut state = 0x1234_5678u32;
+    let mut noise = Noise::new(0x1234_5678);
     (0..N)
         .map(|k| {
-            let mut next = || {
-                state ^= state << 13;
-                state ^= state >> 17;
-                state ^= state << 5;
-                (state as f32 / u32::MAX as f32) - 0.5
-            };
+            let mut next = || noise.next();
             let t = k as f32 / FS as f32;
             [
                 0.2 * next(),

@@ -13,20 +13,18 @@ use railmon_core::presets::AALRT;
 use railmon_core::sample::{Sample, Validity};
 use std::time::Instant;
 
+mod common;
+use common::Noise;
+
 const FS: f64 = 1000.0;
 /// One second of samples.
 const N: usize = 1000;
 
 fn input() -> Vec<Sample> {
-    let mut state = 0x9e37_79b9u32;
+    let mut noise = Noise::new(0x9e37_79b9);
     (0..N)
         .map(|k| {
-            let mut next = || {
-                state ^= state << 13;
-                state ^= state >> 17;
-                state ^= state << 5;
-                (state as f32 / u32::MAX as f32) - 0.5
-            };
+            let mut next = || noise.next();
             let t = k as f64 / FS;
             Sample {
                 time_s: t,
