@@ -66,6 +66,7 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         mismatch: 0.0,
         seed: 1,
         distance: None,
+        rail: Default::default(),
         out: Some(out.join("monitor")),
         json: false,
     };

@@ -12,6 +12,7 @@ use crate::plot::{write_png, Chart};
 use crate::sensor_model::{Adxl355, Mounting, Range, SensorModel, ADXL355_DEFAULT_ODR_HZ};
 use crate::sim::faults::{Fault, FAULT_NAMES};
 use crate::sim::speed::speed_from_kmh;
+use crate::sim::RailInterpolation;
 use crate::sim::RailProfile as _;
 use crate::simulate_cmd::load_track;
 use crate::track::TrackProfile;
@@ -67,6 +68,10 @@ pub struct MonitorArgs {
     /// Wheelset 1's run, m (default: the track's length).
     #[arg(long, value_name = "M")]
     pub distance: Option<f64>,
+    /// How the plant's rail runs between the track's points: straight lines
+    /// (a slope step at every point) or a natural cubic spline.
+    #[arg(long, value_enum, default_value_t = RailInterpolation::Linear)]
+    pub rail: RailInterpolation,
     /// Write estimated_profile.csv, events.jsonl, comfort.csv, summary.json
     /// and plots here.
     #[arg(long, value_name = "DIR")]
@@ -86,6 +91,8 @@ pub struct MonitorSummary {
     pub sensor: String,
     /// The ADXL355's range, ±g.
     pub sensor_range_g: u32,
+    /// The plant's rail between the track's points: `linear` or `spline`.
+    pub rail: &'static str,
     pub mismatch_pct: f64,
     pub seed: u64,
     pub faults: Vec<String>,
@@ -201,6 +208,7 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         mounting: Mounting::over_leading_wheelset(half_wheelbase),
         sensor_faults: &sensor_faults,
         seed: args.seed,
+        rail: args.rail,
     };
     let bar = progress.then(|| {
         let b = indicatif::ProgressBar::new(1000);
@@ -247,6 +255,10 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         distance_m: distance,
         sensor: args.sensor.clone(),
         sensor_range_g: args.range,
+        rail: match args.rail {
+            RailInterpolation::Linear => "linear",
+            RailInterpolation::Spline => "spline",
+        },
         mismatch_pct: args.mismatch,
         seed: args.seed,
         faults: faults.iter().map(|f| f.name.clone()).collect(),

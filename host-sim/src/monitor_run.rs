@@ -10,7 +10,9 @@
 use crate::error::{Failure, InputError};
 use crate::sensor_model::{specific_force, Mounting, SensorModel, SensorStream};
 use crate::sim::faults::Fault;
-use crate::sim::{default_dt, linear_system, wheel_inputs, RailProfile, TrackRail};
+use crate::sim::{
+    default_dt, linear_system, wheel_inputs, RailInterpolation, RailProfile, TrackRail,
+};
 use crate::track::TrackProfile;
 use railmon_core::comfort::{Weighting, WeightingFilter};
 use railmon_core::event::{Event, SensorFaultKind};
@@ -206,6 +208,8 @@ pub struct Scenario<'a> {
     pub sensor: SensorModel,
     pub mounting: Mounting,
     pub sensor_faults: &'a [InjectedFault],
+    /// How the plant's rail runs between the track's points.
+    pub rail: RailInterpolation,
     pub seed: u64,
 }
 
@@ -254,7 +258,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         0.0,
         0.5 * (plant.wheel_x[2] + plant.wheel_x[3]),
     ];
-    let rail = TrackRail::new(s.track);
+    let rail = TrackRail::interpolated(s.track, s.rail);
     let start_m = rail.extent_m().0;
     let v = s.speed_m_s;
     let steps = (s.distance_m / v / period).ceil() as usize;
