@@ -235,17 +235,20 @@ pub fn carbody_indices<const N: usize, const W: usize>(model: &Model<N, W>) -> (
 }
 
 /// How the rail runs between a profile's points.
+///
+/// Straight lines put a kink at every point, a step in every primary
+/// damper's force: on FRA 5 at 40 km/h with 0.25 m points the healthy
+/// observer's z innovation carries 0.17 m/s² r.m.s. above 20 Hz (ideal
+/// sensor), 0.016 m/s² with the same waves at 0.05 m points. The spline is
+/// the natural cubic one (de Boor, *A Practical Guide to Splines*, 2001,
+/// ch. IV).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum RailInterpolation {
     /// Straight lines: the slope steps at every point.
     #[default]
     Linear,
-    /// The natural cubic spline through the points (de Boor, *A Practical
-    /// Guide to Splines*, 2001, ch. IV): slope and curvature continuous.
-    /// Straight lines put a kink at every point, a step in every primary
-    /// damper's force: on FRA 5 at 40 km/h with 0.25 m points the healthy
-    /// observer's z innovation then carries 0.17 m/s² r.m.s. above 20 Hz
-    /// (ideal sensor), 0.016 m/s² with the same waves at 0.05 m points.
+    /// The natural cubic spline through the points: slope and curvature
+    /// continuous.
     Spline,
 }
 
