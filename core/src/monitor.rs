@@ -2,22 +2,24 @@
 //! sample, and the events it emits.
 //!
 //! ```text
-//! Sample ─▶ sensor health ─▶ block average (1/D) ─▶ observer bank (13 filters)
+//! Sample ─▶ sensor health ─▶ block average (1/D) ─▶ observer bank (25 filters)
 //!                                                   ├─ healthy: rail under wheelset 1 ─▶ track quality
 //!                                                   │           carbody floor accel.   ─▶ comfort
 //!                                                   │           own past estimates     ─▶ rail under bogie 2
 //!                                                   └─ all:     log-likelihoods        ─▶ suspension health
+//!                                                      (13 hypotheses; healthy and damper 1 at 5 track levels)
 //! ```
 //!
-//! Design ([`MonitorDesign::new`], f64, heavy: 13 observers × 8 speeds of
+//! Design ([`MonitorDesign::new`], f64, heavy: 13 observers × 5 track levels × 8 speeds of
 //! Riccati solutions) is separate from running ([`Monitor::new`] borrows a
 //! design), so a board can keep a design computed off-line in flash, and a
 //! host computes the same design at start-up: the per-sample code is the same
 //! `f32` arithmetic on both.
 //!
 //! The observers run at the sample rate divided by [`MonitorDesign::decimation`]
-//! (about 250 Hz), on the mean of each block of samples, which they treat as
-//! the measurement at the block's centre time. A block with any sample that
+//! (about 250 Hz), on the mean of each block of samples: the velocity
+//! difference over the block, with the state at the block's end (see
+//! [`observer`]). A block with any sample that
 //! is unusable (a data-poisoning sensor fault, or missing) is not used: the
 //! observers only predict through it.
 //!
@@ -29,12 +31,14 @@ use crate::event::{Event, EventKind, FloorPoint, ResetReason, SensorFaultKind};
 use crate::model::{self, ModelError};
 use crate::observer::{
     self, DesignError, Filter, FilterDesign, FloorRows, ObserverConfig, RearInputs, Update,
-    FLOOR_POINTS, MEASUREMENTS, STATES, W1, W1_RATE,
+    FLOOR_POINTS, KNOWN, MEASUREMENTS, STATES, W1, W1_RATE,
 };
 use crate::params::{Param, ParamError, VehicleParams};
 use crate::sample::Sample;
 use crate::sensor_health::{self, HealthEvent, SensorHealth, SensorHealthConfig};
-use crate::suspension::{self, SuspensionConfig, SuspensionHealth, HYPOTHESES};
+use crate::suspension::{
+    self, SuspensionConfig, SuspensionHealth, HYPOTHESES, LEVEL_HYPOTHESES, OTHER_LEVELS,
+};
 use crate::track::{self, TrackConfig, TrackDesign, TrackEvent, TrackQuality};
 
 /// Events the queue holds before the oldest is dropped.
@@ -292,13 +296,35 @@ struct Block {
     usable: u32,
     sum: [f32; MEASUREMENTS],
     speed_sum: f32,
-    first_time_s: f64,
-    first_distance_m: f64,
 }
 
-/// The monitor. Fixed size, no allocation; `push` has a bounded cost (one
-/// bank step of 13 observers at most every [`MonitorDesign::decimation`]
-/// samples, apart from gap bridging, bounded by [`MAX_FILL_SAMPLES`]).
+/// A bank step whose other filters have not all run yet (see
+/// [`Monitor::advance_bank`]).
+struct PendingLevels {
+    t: f64,
+    s: f64,
+    ahead: f64,
+    speed: f32,
+    y: Option<[f32; MEASUREMENTS]>,
+    known: [f32; KNOWN],
+    known_rate: [f32; KNOWN],
+    bank: [Option<Update>; HYPOTHESES],
+    levels: [[Option<Update>; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
+    /// Filters run so far: the faulted hypotheses, then the level filters
+    /// in `(hypothesis, level)` order.
+    next: usize,
+    ds: f32,
+    settled: bool,
+}
+
+/// Bank filters stepped per sample between bank steps: the 24 besides the
+/// healthy one over the three samples before the next block ends.
+pub const BANK_FILTERS_PER_SAMPLE: usize = 8;
+
+/// The monitor. Fixed size, no allocation; `push` has a bounded cost (the
+/// healthy filter at most every [`MonitorDesign::decimation`] samples and
+/// [`BANK_FILTERS_PER_SAMPLE`] of the bank's other 24 per sample, apart from
+/// gap bridging, bounded by [`MAX_FILL_SAMPLES`]).
 pub struct Monitor<'d> {
     design: &'d MonitorDesign,
     health: SensorHealth,
@@ -312,6 +338,12 @@ pub struct Monitor<'d> {
     /// nats/m over healthy, and primary.spring.2 at 0.5 more (misnamed).
     /// Index 0 (healthy) is unused.
     rear_bogie: [RearInputs<{ observer::BOGIE_LINE_CAPACITY }>; HYPOTHESES],
+    /// The level hypotheses at their other track levels (see
+    /// [`suspension::LEVEL_HYPOTHESES`]).
+    level_filters: [[Filter; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
+    /// Own rails of the level hypothesis that reads its own (damper 1 at 0.5).
+    level_lines: [RearInputs<{ observer::BOGIE_LINE_CAPACITY }>; OTHER_LEVELS],
+    pending: Option<PendingLevels>,
     track: TrackQuality,
     /// Monitor distance at the track analysis' first sample.
     track_origin_m: Option<f64>,
@@ -342,7 +374,9 @@ pub struct Monitor<'d> {
 
 impl<'d> Monitor<'d> {
     /// A monitor running `design`, at rest; queues a `filter_reset`
-    /// (`startup`) event.
+    /// (`startup`) event. Inlined so that a board builds it in place: the
+    /// monitor is 29 KB, and each copy on the way out cost that much stack.
+    #[inline(always)]
     pub fn new(design: &'d MonitorDesign) -> Result<Self, ConfigError> {
         let c = &design.config;
         let comfort = || FloorComfort {
@@ -355,11 +389,18 @@ impl<'d> Monitor<'d> {
         let mut m = Self {
             design,
             health: SensorHealth::new(&c.health).map_err(ConfigError::Health)?,
-            filters: core::array::from_fn(|h| Filter::new(&design.bank[h], v0)),
+            filters: core::array::from_fn(|_| Filter::new(observer::NOMINAL_LEVEL, v0)),
             rear: RearInputs::new(design.rear_lags_m),
             rear_bogie: core::array::from_fn(|_| {
                 RearInputs::new([design.rear_lags_m[0]; observer::LAGS])
             }),
+            level_filters: core::array::from_fn(|_| {
+                core::array::from_fn(|j| Filter::new(suspension::other_level(j), v0))
+            }),
+            level_lines: core::array::from_fn(|_| {
+                RearInputs::new([design.rear_lags_m[0]; observer::LAGS])
+            }),
+            pending: None,
             track: TrackQuality::from_design(&design.track),
             track_origin_m: None,
             comfort: [comfort(), comfort(), comfort()],
@@ -419,9 +460,16 @@ impl<'d> Monitor<'d> {
         self.filters[0].filtered()
     }
 
-    /// The bank's log-likelihood sums (healthy first).
-    pub fn log_likelihoods(&self) -> &[f32; HYPOTHESES] {
-        self.suspension.log_likelihoods()
+    /// Each hypothesis's windowed evidence over the healthy one, nats
+    /// (healthy first, 0; see [`SuspensionHealth::margins`]).
+    pub fn suspension_margins(&self) -> [f32; HYPOTHESES] {
+        self.suspension.margins()
+    }
+
+    /// The track level the bank follows (an index of
+    /// [`observer::TRACK_LEVELS`]).
+    pub fn track_level(&self) -> usize {
+        self.suspension.level()
     }
 
     /// The sensor checks' state.
@@ -546,11 +594,8 @@ impl<'d> Monitor<'d> {
     /// Adds one sample (or a missing one) to the block; runs an observer
     /// step when the block is full. Returns whether a step ran.
     fn accumulate(&mut self, t: f64, y: Option<[f32; MEASUREMENTS]>, speed: f32) -> bool {
+        self.advance_bank(BANK_FILTERS_PER_SAMPLE);
         let b = &mut self.block;
-        if b.count == 0 {
-            b.first_time_s = t;
-            b.first_distance_m = self.distance_m;
-        }
         b.count += 1;
         if let Some(y) = y {
             if y.iter().all(|v| v.is_finite()) && speed.is_finite() {
@@ -572,17 +617,32 @@ impl<'d> Monitor<'d> {
             speed
         };
         let y = measured.then(|| [block.sum[0] / n, block.sum[1] / n]);
-        let tc = 0.5 * (block.first_time_s + t);
-        let sc = 0.5 * (block.first_distance_m + self.distance_m);
-        self.observer_step(tc, sc, y, speed)
+        // The state sits at the block's end (see `observer`'s measurement
+        // rows): half a sample period after the last sample.
+        let half = 0.5 / self.design.config.sample_rate_hz;
+        let te = t + half;
+        let se = self.distance_m + half * f64::from(speed);
+        // Finish the last step's level filters first (a gap can bring
+        // bank steps faster than samples).
+        self.advance_bank(usize::MAX);
+        self.observer_step(te, se, y, speed)
     }
 
     fn reset(&mut self, t: f64, reason: ResetReason) {
-        for f in &mut self.filters {
+        self.pending = None;
+        for f in self
+            .filters
+            .iter_mut()
+            .chain(self.level_filters.iter_mut().flatten())
+        {
             f.reset();
         }
         self.rear.clear();
-        for r in &mut self.rear_bogie {
+        for r in self
+            .rear_bogie
+            .iter_mut()
+            .chain(self.level_lines.iter_mut())
+        {
             r.clear();
         }
         self.suspension.restart();
@@ -633,28 +693,35 @@ impl<'d> Monitor<'d> {
             }
             let n = f64::from(self.bias_count);
             let bias = [(self.bias_sum[0] / n) as f32, (self.bias_sum[1] / n) as f32];
-            for f in &mut self.filters {
+            for f in self
+                .filters
+                .iter_mut()
+                .chain(self.level_filters.iter_mut().flatten())
+            {
                 f.reset();
                 f.start_bias(&bias);
             }
             self.bias_unset = false;
         }
-        let known = self.rear.known(speed);
+        // The rear rails now and one step on, which bogie 1 has already
+        // passed: the filters move them by the secant over the step.
+        let dt = (1.0 / self.design.observer_rate_hz) as f32;
+        let ahead = s + f64::from(speed) / self.design.observer_rate_hz;
+        let known = self.rear.known(s, speed);
+        let next = self.rear.known(ahead, speed);
+        let secant = |now: &[f32], next: &[f32], out: &mut [f32]| {
+            for ((o, a), b) in out.iter_mut().zip(now).zip(next) {
+                *o = (b - a) / dt;
+            }
+        };
+        let mut known_rate = [0.0; KNOWN];
+        secant(&known, &next, &mut known_rate);
+        // The healthy filter now (it gives the estimate and the rear rails);
+        // the rest of the bank over the next samples (`advance_bank`).
         let mut updates: [Option<Update>; HYPOTHESES] = [None; HYPOTHESES];
-        for (h, (f, u)) in self.filters.iter_mut().zip(updates.iter_mut()).enumerate() {
-            let d = &self.design.bank[h];
-            f.schedule(d, speed);
-            let mut own = known;
-            if h > 0 {
-                // [w₂, ẇ₂] from this hypothesis's own past rail.
-                own[..2].copy_from_slice(&self.rear_bogie[h].first(speed));
-            }
-            *u = f.step(d, y.as_ref(), &own);
-            if h > 0 && !f.is_finite() {
-                f.reset();
-                *u = None;
-            }
-        }
+        let f = &mut self.filters[0];
+        f.schedule(speed);
+        updates[0] = f.step(&self.design.bank[0], y.as_ref(), &known, &known_rate);
         let healthy = &self.filters[0];
         let finite = healthy.is_finite() && updates[0].is_none_or(|u| u.nis.is_finite());
         if !finite {
@@ -673,10 +740,6 @@ impl<'d> Monitor<'d> {
         let x: [f32; STATES] = *self.filters[0].filtered();
         let rail = x[W1];
         self.rear.push(s, rail, x[W1_RATE], speed);
-        for (r, f) in self.rear_bogie.iter_mut().zip(&self.filters).skip(1) {
-            let xf = f.filtered();
-            r.push(s, xf[W1], xf[W1_RATE], speed);
-        }
         let floor = observer::floor_accelerations(&self.design.floor, &x, &known);
         let settled = t >= self.settle_until_s;
         let ds = (s - self.estimate.distance_m).max(0.0) as f32;
@@ -691,11 +754,92 @@ impl<'d> Monitor<'d> {
         };
         self.track_step(t, s, speed, rail);
         self.comfort_step(t, s, &floor, settled);
-        if settled {
-            if let Some(f) = self.suspension.update(&updates, ds) {
+        self.pending = Some(PendingLevels {
+            t,
+            s,
+            ahead,
+            speed,
+            y,
+            known,
+            known_rate,
+            bank: updates,
+            levels: [[None; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
+            next: 0,
+            ds,
+            settled,
+        });
+        true
+    }
+
+    /// Steps up to `budget` of the bank's other filters on the pending step
+    /// (the faulted hypotheses, then the level filters; in order, so the
+    /// results are the same whenever they run), and once all have run,
+    /// hands the step's evidence to the suspension comparison. Spread over
+    /// the samples between bank steps, they keep every loop step short.
+    fn advance_bank(&mut self, budget: usize) {
+        let Some(mut p) = self.pending.take() else {
+            return;
+        };
+        let dt = (1.0 / self.design.observer_rate_hz) as f32;
+        let faulted = HYPOTHESES - 1;
+        let total = faulted + LEVEL_HYPOTHESES.len() * OTHER_LEVELS;
+        let stop = p.next.saturating_add(budget).min(total);
+        let level = self.suspension.level();
+        while p.next < stop {
+            let (h, f, line) = if p.next < faulted {
+                let h = p.next + 1;
+                let f = &mut self.filters[h];
+                if !LEVEL_HYPOTHESES.contains(&h) {
+                    f.set_level(level);
+                }
+                (h, f, &mut self.rear_bogie[h])
+            } else {
+                let i = p.next - faulted;
+                let (g, j) = (i / OTHER_LEVELS, i % OTHER_LEVELS);
+                (
+                    LEVEL_HYPOTHESES[g],
+                    &mut self.level_filters[g][j],
+                    &mut self.level_lines[j],
+                )
+            };
+            let d = &self.design.bank[h];
+            f.schedule(p.speed);
+            let (mut own, mut own_rate) = (p.known, p.known_rate);
+            let own_line = suspension::reads_own_rail(h);
+            if own_line {
+                // [w₂, ẇ₂] and its secant from the hypothesis's own past rail.
+                own[..2].copy_from_slice(&line.first(p.s, p.speed));
+                let next = line.first(p.ahead, p.speed);
+                for k in 0..2 {
+                    own_rate[k] = (next[k] - own[k]) / dt;
+                }
+            }
+            let mut u = f.step(d, p.y.as_ref(), &own, &own_rate);
+            if !f.is_finite() {
+                f.reset();
+                u = None;
+            }
+            if own_line {
+                let xf = f.filtered();
+                line.push(p.s, xf[W1], xf[W1_RATE], p.speed);
+            }
+            if p.next < faulted {
+                p.bank[h] = u;
+            } else {
+                let i = p.next - faulted;
+                p.levels[i / OTHER_LEVELS][i % OTHER_LEVELS] = u;
+            }
+            p.next += 1;
+        }
+        if p.next < total {
+            self.pending = Some(p);
+            return;
+        }
+        if p.settled {
+            if let Some(f) = self.suspension.update(&p.bank, &p.levels, p.ds) {
                 self.emit(
-                    t,
-                    s,
+                    p.t,
+                    p.s,
                     EventKind::SuspensionFault {
                         element: f.element,
                         fraction: f.fraction,
@@ -703,7 +847,6 @@ impl<'d> Monitor<'d> {
                 );
             }
         }
-        true
     }
 
     fn track_step(&mut self, t: f64, s: f64, speed: f32, rail: f32) {

@@ -5,24 +5,27 @@
 //! # State, inputs, measurements
 //!
 //! ```text
-//! x = [q (6); q̇ (6); w₁, ẇ₁, w₂, ẇ₂; b_z, b_x]          (18 states)
-//! u = [w₃, ẇ₃, w₄, ẇ₄]                                    (known inputs)
-//! y = [f_z − g, f_x]                                       (2 measurements)
+//! x = [q (6); q̇ (6); w₁, ẇ₁, ẅ₁; b_z, b_x; ż_s⁻, θ̇_b⁻]     (19 states)
+//! u = [w₂, ẇ₂, w₃, ẇ₃, w₄, ẇ₄] and their rates             (known inputs)
+//! y = block means of [f_z − g, f_x]                         (2 measurements)
 //! ```
 //!
 //! `q` are the vertical6 coordinates (carbody z, pitch, bogie 1 z, pitch,
-//! bogie 2 z, pitch), `w_i` the rail height under wheelset `i`. The board sees
-//! bogie 1, so the rail under its two wheelsets is estimated as states, while
-//! the rail under bogie 2 is the rail bogie 1 ran over `2a/v` earlier: the
-//! monitor feeds it back from its own past estimates ([`RearInputs`]) as a
-//! known input. `b_z`, `b_x` are accelerometer biases (random walks).
+//! bogie 2 z, pitch), `w₁` the rail height under wheelset 1 with its shaping
+//! states. The board sees bogie 1, so the rail under wheelset 1 is estimated;
+//! the rail under wheelsets 2–4 is the rail wheelset 1 ran over `L_i/v`
+//! earlier: the monitor feeds it back from its own past estimates
+//! ([`RearInputs`]) as a known input, with its secant over the step. `b_z`,
+//! `b_x` are accelerometer biases (random walks); `ż_s⁻`, `θ̇_b⁻` the sensor's
+//! vertical velocity and bogie 1's pitch rate one step back.
 //!
 //! The accelerometer at `x_s` ahead of and `h_s` below bogie 1's centre reads,
 //! to first order in the pitch `θ` (see host-sim's `sensor_model` for the
 //! projection), `f_z − g = z̈_b + x_s θ̈_b + b_z` and `f_x = h_s θ̈_b + g θ_b +
-//! b_x`, where the accelerations come from the model's equations of motion
-//! `q̈ = −M⁻¹(K q + C q̇) + M⁻¹(K_w w + C_w ẇ)`: the rows are exact linear
-//! functions of state and input.
+//! b_x`. The board averages each block of samples, and the mean of an
+//! acceleration over a block is its velocity difference over the block: the
+//! state sits at the block's end and the rows are exact (see
+//! `vehicle_block`).
 //!
 //! # Track shaping filter
 //!
@@ -45,25 +48,27 @@
 //!
 //! # Discretisation
 //!
-//! The vehicle block is discretised exactly over a step for inputs that are
-//! linear in time over the step: spring inputs `w_i + ẇ_i τ`, damper inputs
-//! `ẇ_i` held (a first-order hold on `w`, a zero-order hold on `ẇ`), by the
-//! exponential of the block matrix `[[A, B, 0], [0, 0, E], [0, 0, 0]]`
-//! (Van Loan, IEEE TAC 23(3), 1978). The shaping block is `exp(A_t dt)` per
-//! speed point. The process noise uses the white-noise-acceleration form
-//! `q v³ [[dt³/3, dt²/2], [dt²/2, dt]]` on each wheel's `(w, ẇ)`, and
-//! `σ_b² dt` on each bias. These are the matrices the runtime propagates, so
-//! the gains are those of the filter that actually runs.
+//! Exact for the model over a step: the vehicle with wheelset 1's shaping
+//! states is the exponential of their joint generator (the shaping dynamics
+//! act inside the step; at a 100 rad/m roll-off they move ẅ₁ by more than
+//! itself in 4 ms); the rear inputs move linearly (`w` at its secant, `ẇ`
+//! at its), the exponential of the block matrix `[[A, B, 0], [0, 0, E], [0,
+//! 0, 0]]` (Van Loan, IEEE TAC 23(3), 1978); the process noise is Van Loan's
+//! integral of the white jerk through the same joint generator, plus `σ_b²
+//! dt` on each bias. These are the matrices the runtime propagates, so the
+//! gains are those of the filter that actually runs.
 //!
 //! # Scheduling
 //!
-//! Gains, innovation covariances and shaping transitions are designed at
-//! [`SPEED_POINTS`] speeds ([`SPEED_GRID_M_S`], 10–80 km/h) and linearly
-//! interpolated between them at run time; the interpolation is recomputed
-//! only when the speed moves by more than [`RESCHEDULE_M_S`].
+//! Gains and innovation covariances are designed at [`SPEED_POINTS`] speeds
+//! ([`SPEED_GRID_M_S`], 10–80 km/h) and [`LEVELS`] track levels
+//! ([`TRACK_LEVELS`]), the step's track coupling and shaping transition at
+//! each speed; the runtime interpolates them linearly in speed as it uses
+//! them (the position moves only when the speed moves by more than
+//! [`RESCHEDULE_M_S`]).
 
 use crate::kalman::{dare, KalmanError};
-use crate::linalg::{cholesky, expm, zeros, LinalgError, Lu, Mat};
+use crate::linalg::{cholesky, expm, scale, zeros, LinalgError, Lu, Mat};
 use crate::model::{Coord, ModelError, Vertical6};
 use crate::statespace::state_space;
 
@@ -78,7 +83,7 @@ pub const INPUTS: usize = 2 * WHEELS;
 /// Track states per estimated wheel: `w, ẇ, ẅ`.
 pub const TRACK_ORDER: usize = 3;
 /// Observer states.
-pub const STATES: usize = VEHICLE + TRACK_ORDER + 2;
+pub const STATES: usize = VEHICLE + TRACK_ORDER + 4;
 /// Measurements `[f_z − g, f_x]`.
 pub const MEASUREMENTS: usize = 2;
 /// Known inputs `[w₃, ẇ₃, w₄, ẇ₄]`.
@@ -96,6 +101,15 @@ pub const SPEED_GRID_M_S: [f32; SPEED_POINTS] = [
     70.0 / 3.6,
     80.0 / 3.6,
 ];
+/// Track levels the gains are designed at.
+pub const LEVELS: usize = 5;
+/// The levels, as multiples of [`ObserverConfig::track_level`]: the rail's
+/// spectrum is not known in advance (railmon's test tracks span FRA class 4
+/// to German low interference, 30× in level), and a prior off by a few
+/// times decides which damper-1 hypothesis wins (see [`crate::suspension`]).
+pub const TRACK_LEVELS: [f64; LEVELS] = [0.1, 0.3, 1.0, 3.0, 10.0];
+/// The level of [`ObserverConfig::track_level`] itself.
+pub const NOMINAL_LEVEL: usize = 2;
 /// Re-interpolate the schedule when the speed has moved this much, m/s.
 pub const RESCHEDULE_M_S: f32 = 0.05;
 
@@ -109,6 +123,10 @@ pub const W1_ACC: usize = VEHICLE + 2;
 pub const BIAS_Z: usize = VEHICLE + TRACK_ORDER;
 /// Index of the x bias.
 pub const BIAS_X: usize = BIAS_Z + 1;
+/// Index of the sensor's vertical velocity one step ago, `ż_s[k−1]`.
+pub const PREV_Z: usize = BIAS_X + 1;
+/// Index of bogie 1's pitch rate one step ago, `θ̇_b[k−1]`.
+pub const PREV_PITCH: usize = PREV_Z + 1;
 
 /// Floor points for the comfort estimate: above bogie 1, centre, above bogie 2.
 pub const FLOOR_POINTS: usize = 3;
@@ -145,7 +163,10 @@ pub struct ObserverConfig {
     /// `Ω_c`, rad/m.
     pub omega_c: f64,
     /// Short-wave roll-off `Ω_s`, rad/m: the spectrum times
-    /// `Ω_s² / (Ω² + Ω_s²)`.
+    /// `Ω_s² / (Ω² + Ω_s²)`. Default 100 rad/m (6 cm): the German/ORE form
+    /// runs on through the band the observer sees at every speed. At 4 rad/m
+    /// (the former default) a rail with waves to 5 cm scored the strong
+    /// damper-1 model hundreds of nats/m above a broken one.
     pub omega_s: f64,
 }
 
@@ -173,7 +194,7 @@ impl ObserverConfig {
         track_level: 0.25 * 0.2095e-4 * 0.8245 * 0.8245,
         omega_r: 0.0206,
         omega_c: 0.8246,
-        omega_s: 4.0,
+        omega_s: 100.0,
     };
 }
 
@@ -231,12 +252,16 @@ pub struct VehicleBlock {
     /// Coefficient of the inputs' rates (`ẇ` for springs, `ẅ` for dampers)
     /// over the step.
     pub gamma_rate: [[f32; INPUTS]; VEHICLE],
-    /// Measurement rows on the vehicle states and on the inputs.
+    /// Measurement rows on the vehicle states and on `[ż_s, θ̇_b]` one
+    /// step ago (`c_prev`): a block mean of acceleration is a velocity
+    /// difference over the block.
     pub c_v: [[f32; VEHICLE]; MEASUREMENTS],
-    pub c_u: [[f32; INPUTS]; MEASUREMENTS],
+    pub c_prev: [[f32; 2]; MEASUREMENTS],
+    /// Rows of `[ż_s, θ̇_b]` on the vehicle states, kept for the next step.
+    pub prev_rows: [[f32; VEHICLE]; 2],
 }
 
-/// The filter constants at one design speed, `f32`.
+/// The Kalman constants at one design speed and track level, `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct GainPoint {
@@ -248,18 +273,32 @@ pub struct GainPoint {
     pub variance: [f32; MEASUREMENTS],
     /// `ln det S`.
     pub log_det: f32,
-    /// Shaping transition `exp(A_t dt)` of one wheel's `(w, ẇ, ẅ)`.
-    pub shaping: [[f32; TRACK_ORDER]; TRACK_ORDER],
 }
 
-/// One model's observer: its vehicle block and its scheduled gains.
+/// The model's step at one design speed (the same at every track level).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
+pub struct SpeedPoint {
+    /// Shaping transition `exp(A_t dt)` of wheelset 1's `(w, ẇ, ẅ)`.
+    pub shaping: [[f32; TRACK_ORDER]; TRACK_ORDER],
+    /// What wheelset 1's `(w₁, ẇ₁, ẅ₁)` does to the vehicle over one step,
+    /// exactly (their shaping dynamics included).
+    pub track_in: [[f32; TRACK_ORDER]; VEHICLE],
+}
+
+/// One model's observer: its vehicle block, its steps by speed and its gains
+/// by track level and speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::observer))]
 pub struct FilterDesign {
     pub vehicle: VehicleBlock,
-    pub gains: [GainPoint; SPEED_POINTS],
-    /// Largest spectral radius of `(I − K C) A` over the design speeds.
-    pub spectral_radius: f32,
+    pub speeds: [SpeedPoint; SPEED_POINTS],
+    pub gains: [[GainPoint; SPEED_POINTS]; LEVELS],
+    /// Smallest `1 − ρ` over the design points, `ρ` the spectral radius of
+    /// `(I − K C) A` (kept as the margin: the slowest mode, the z bias
+    /// against the longest rail waves, sits within 1e-7 of 1, which `ρ`
+    /// in `f32` would round to 1).
+    pub stability_margin: f32,
 }
 
 /// Carbody floor vertical accelerations `a = F_v x_v + F_u u`, at
@@ -366,69 +405,195 @@ pub fn floor_rows(model: &Vertical6) -> Result<FloorRows, DesignError> {
     Ok(FloorRows { v, u })
 }
 
-/// The f64 vehicle block and measurement rows, before rounding.
+/// The f64 vehicle block and measurement rows, before rounding. Wheelset
+/// 1's input columns are zero: its rail is a state, coupled per speed point
+/// by [`track_coupling`].
 struct VehicleBlock64 {
     phi: Mat<VEHICLE, VEHICLE>,
     gamma: Mat<VEHICLE, INPUTS>,
     gamma_rate: Mat<VEHICLE, INPUTS>,
     c_v: Mat<MEASUREMENTS, VEHICLE>,
-    c_u: Mat<MEASUREMENTS, INPUTS>,
+    c_prev: Mat<MEASUREMENTS, 2>,
+    prev_rows: Mat<2, VEHICLE>,
 }
 
-/// Size of the block matrix for the first-order hold: states, inputs, rates.
-const HOLD: usize = VEHICLE + 2 * INPUTS;
+/// Rear inputs `[w₂, w₃, w₄, ẇ₂, ẇ₃, ẇ₄]`, known to the filter.
+const REAR: usize = 2 * (WHEELS - 1);
+/// The step block's state: vehicle, wheelset 1's shaping states, the rear
+/// inputs and their rates.
+const STEP: usize = VEHICLE + TRACK_ORDER + 2 * REAR;
+/// The vehicle with wheelset 1's shaping states: where the rail noise acts.
+const DRIVEN: usize = VEHICLE + TRACK_ORDER;
+const S0: usize = VEHICLE;
+const R0: usize = VEHICLE + TRACK_ORDER;
+const RR0: usize = R0 + REAR;
 
-fn vehicle_block(model: &Vertical6, cfg: &ObserverConfig) -> Result<VehicleBlock64, DesignError> {
-    let ss = state_space::<6, 4, 12, 8>(model)?;
-    let dt = cfg.dt();
-    // d/dt [x; u; r] = [[A, B, 0], [0, 0, I], [0, 0, 0]] [x; u; r]: every
-    // input moves at its rate over the step (w at ẇ, ẇ at ẅ).
-    let mut m = zeros::<HOLD, HOLD>();
+/// The input column of rear input `j`.
+fn rear_column(j: usize) -> usize {
+    if j < WHEELS - 1 {
+        1 + j
+    } else {
+        WHEELS + 1 + (j - (WHEELS - 1))
+    }
+}
+
+/// The generator of the step block `[x_v; s₁; u_r; ṙ_r]`: the vehicle driven
+/// by wheelset 1's shaping states `s₁ = (w₁, ẇ₁, ẅ₁)` (moving by `A_t`) and
+/// by the rear inputs, each moving at its rate over the step (`w` at `ẇ`,
+/// `ẇ` at `ẅ`).
+fn step_generator(
+    a: &Mat<VEHICLE, VEHICLE>,
+    b: &Mat<VEHICLE, INPUTS>,
+    shaping: &Mat<TRACK_ORDER, TRACK_ORDER>,
+) -> Mat<STEP, STEP> {
+    let mut g = zeros::<STEP, STEP>();
     for i in 0..VEHICLE {
-        for j in 0..VEHICLE {
-            m[i][j] = ss.a[i][j] * dt;
-        }
-        for j in 0..INPUTS {
-            m[i][VEHICLE + j] = ss.b[i][j] * dt;
+        g[i][..VEHICLE].copy_from_slice(&a[i]);
+        g[i][S0] = b[i][0];
+        g[i][S0 + 1] = b[i][WHEELS];
+        for j in 0..REAR {
+            g[i][R0 + j] = b[i][rear_column(j)];
         }
     }
-    for i in 0..INPUTS {
-        m[VEHICLE + i][VEHICLE + INPUTS + i] = dt;
+    for r in 0..TRACK_ORDER {
+        g[S0 + r][S0..S0 + TRACK_ORDER].copy_from_slice(&shaping[r]);
     }
-    let e = expm(&m)?;
+    for j in 0..REAR {
+        g[R0 + j][RR0 + j] = 1.0;
+    }
+    g
+}
+
+/// What wheelset 1's `(w₁, ẇ₁, ẅ₁)` does to the vehicle over one step at one
+/// speed: the vehicle-by-track block of `exp(G dt)`.
+fn track_coupling(
+    model: &Continuous,
+    shaping: &Mat<TRACK_ORDER, TRACK_ORDER>,
+    dt: f64,
+) -> Result<Mat<VEHICLE, TRACK_ORDER>, DesignError> {
+    let e = expm(&scale(dt, &step_generator(&model.a, &model.b, shaping)))?;
+    let mut into_vehicle = zeros::<VEHICLE, TRACK_ORDER>();
+    for i in 0..VEHICLE {
+        into_vehicle[i].copy_from_slice(&e[i][S0..S0 + TRACK_ORDER]);
+    }
+    Ok(into_vehicle)
+}
+
+/// The continuous vehicle model and the accelerometer's rows.
+struct Continuous {
+    a: Mat<VEHICLE, VEHICLE>,
+    b: Mat<VEHICLE, INPUTS>,
+    /// Bogie 1's z and pitch coordinates.
+    bz: usize,
+    bp: usize,
+}
+
+fn continuous(model: &Vertical6) -> Result<Continuous, DesignError> {
+    let ss = state_space::<6, 4, 12, 8>(model)?;
+    Ok(Continuous {
+        a: ss.a,
+        b: ss.b,
+        bz: coord(model, Coord::BogieZ(1))?,
+        bp: coord(model, Coord::BogiePitch(1))?,
+    })
+}
+
+/// The speed-independent part of the step (the vehicle's own transition and
+/// the rear inputs' columns: the vehicle-by-rear blocks of `exp(G dt)`, which
+/// the shaping dynamics do not enter), and the measurement rows.
+///
+/// The board averages each block of samples, and the state sits at the
+/// block's end. The mean of an acceleration over a block of length `T` is
+/// exactly its velocity difference over `T`, so the z row is
+/// `(ż_s[k] − ż_s[k−1]) / T` with `ż_s = ż_b + x_s θ̇_b`: no feedthrough of
+/// the rail, and nothing lost above the bogie modes (a 4 ms mean reads a
+/// 50 Hz wave 7 % low, which a point-sample row would not know). The
+/// forward axis, `h_s θ̈_b + g θ_b`, takes its `h_s` part the same way and
+/// `g θ_b` at the block's middle, `θ_b[k] − θ̇_b[k] T/2`.
+fn vehicle_block(model: &Continuous, cfg: &ObserverConfig) -> Result<VehicleBlock64, DesignError> {
+    let dt = cfg.dt();
+    let e = expm(&scale(dt, &step_generator(&model.a, &model.b, &zeros())))?;
     let mut phi = zeros::<VEHICLE, VEHICLE>();
     let mut gamma = zeros::<VEHICLE, INPUTS>();
     let mut gamma_rate = zeros::<VEHICLE, INPUTS>();
     for i in 0..VEHICLE {
         phi[i].copy_from_slice(&e[i][..VEHICLE]);
-        gamma[i].copy_from_slice(&e[i][VEHICLE..VEHICLE + INPUTS]);
-        gamma_rate[i].copy_from_slice(&e[i][VEHICLE + INPUTS..]);
+        for j in 0..REAR {
+            gamma[i][rear_column(j)] = e[i][R0 + j];
+            gamma_rate[i][rear_column(j)] = e[i][RR0 + j];
+        }
     }
-    let acc = accelerations(&ss.a, &ss.b);
-    let (bz, bp) = (
-        coord(model, Coord::BogieZ(1))?,
-        coord(model, Coord::BogiePitch(1))?,
-    );
+    let (bz, bp) = (COORDS + model.bz, COORDS + model.bp);
     let (xs, hs) = (cfg.mount_x_m, cfg.mount_h_m);
+    let mut prev_rows = zeros::<2, VEHICLE>();
+    prev_rows[0][bz] = 1.0;
+    prev_rows[0][bp] = xs;
+    prev_rows[1][bp] = 1.0;
     let mut c_v = zeros::<MEASUREMENTS, VEHICLE>();
-    let mut c_u = zeros::<MEASUREMENTS, INPUTS>();
     for j in 0..VEHICLE {
-        c_v[0][j] = acc.a_v[bz][j] + xs * acc.a_v[bp][j];
-        c_v[1][j] = hs * acc.a_v[bp][j];
+        c_v[0][j] = prev_rows[0][j] / dt;
+        c_v[1][j] = hs * prev_rows[1][j] / dt;
     }
     // Nose-up tilt makes the forward axis read +g θ (sensor_model's projection).
-    c_v[1][bp] += G;
-    for j in 0..INPUTS {
-        c_u[0][j] = acc.a_u[bz][j] + xs * acc.a_u[bp][j];
-        c_u[1][j] = hs * acc.a_u[bp][j];
-    }
+    c_v[1][model.bp] += G;
+    c_v[1][bp] -= G * dt / 2.0;
+    let c_prev = [[-1.0 / dt, 0.0], [0.0, -hs / dt]];
     Ok(VehicleBlock64 {
         phi,
         gamma,
         gamma_rate,
         c_v,
-        c_u,
+        c_prev,
+        prev_rows,
     })
+}
+
+/// The process noise of one step, exactly (Van Loan, IEEE TAC 23(3), 1978):
+/// `∫₀^dt e^{Gτ} L q Lᵀ e^{Gᵀτ} dτ` for the vehicle driven by wheelset 1's
+/// shaping filter, whose jerk is white of intensity `q`.
+fn driven_noise(
+    model: &Continuous,
+    shaping: &Mat<TRACK_ORDER, TRACK_ORDER>,
+    jerk_intensity: f64,
+    dt: f64,
+) -> Result<Mat<DRIVEN, DRIVEN>, DesignError> {
+    let mut g = zeros::<DRIVEN, DRIVEN>();
+    for i in 0..VEHICLE {
+        g[i][..VEHICLE].copy_from_slice(&model.a[i]);
+        g[i][S0] = model.b[i][0];
+        g[i][S0 + 1] = model.b[i][WHEELS];
+    }
+    for r in 0..TRACK_ORDER {
+        g[S0 + r][S0..S0 + TRACK_ORDER].copy_from_slice(&shaping[r]);
+    }
+    const N2: usize = 2 * DRIVEN;
+    let mut m = zeros::<N2, N2>();
+    for i in 0..DRIVEN {
+        for j in 0..DRIVEN {
+            m[i][j] = -g[i][j] * dt;
+            m[DRIVEN + i][DRIVEN + j] = g[j][i] * dt;
+        }
+    }
+    m[S0 + TRACK_ORDER - 1][DRIVEN + S0 + TRACK_ORDER - 1] = jerk_intensity * dt;
+    let e = expm(&m)?;
+    let mut q = zeros::<DRIVEN, DRIVEN>();
+    for i in 0..DRIVEN {
+        for j in 0..DRIVEN {
+            // Φ F₁₂ with Φ = F₂₂ᵀ.
+            q[i][j] = (0..DRIVEN)
+                .map(|k| e[DRIVEN + k][DRIVEN + i] * e[k][DRIVEN + j])
+                .sum();
+        }
+    }
+    // Symmetric by construction; remove the rounding.
+    for i in 0..DRIVEN {
+        for j in 0..i {
+            let v = 0.5 * (q[i][j] + q[j][i]);
+            q[i][j] = v;
+            q[j][i] = v;
+        }
+    }
+    Ok(q)
 }
 
 /// The shaping filter's continuous matrix at speed `v`: companion form of
@@ -450,36 +615,25 @@ fn shaping_matrix(cfg: &ObserverConfig, v: f64) -> Mat<TRACK_ORDER, TRACK_ORDER>
 fn augmented(
     b: &VehicleBlock64,
     shaping: &Mat<TRACK_ORDER, TRACK_ORDER>,
+    track: &Mat<VEHICLE, TRACK_ORDER>,
 ) -> (Mat<STATES, STATES>, Mat<MEASUREMENTS, STATES>) {
     let mut a = zeros::<STATES, STATES>();
     let mut c = zeros::<MEASUREMENTS, STATES>();
-    // Track state j (w₁, ẇ₁, w₂, ẇ₂) enters through these input columns.
     for i in 0..VEHICLE {
         a[i][..VEHICLE].copy_from_slice(&b.phi[i]);
-        for wheel in 0..1 {
-            let o = W1 + TRACK_ORDER * wheel;
-            a[i][o] = b.gamma[i][wheel];
-            a[i][o + 1] = b.gamma[i][WHEELS + wheel] + b.gamma_rate[i][wheel];
-            a[i][o + 2] = b.gamma_rate[i][WHEELS + wheel];
-        }
+        a[i][W1..W1 + TRACK_ORDER].copy_from_slice(&track[i]);
     }
-    for wheel in 0..1 {
-        let o = W1 + TRACK_ORDER * wheel;
-        for r in 0..TRACK_ORDER {
-            for s in 0..TRACK_ORDER {
-                a[o + r][o + s] = shaping[r][s];
-            }
-        }
+    for r in 0..TRACK_ORDER {
+        a[W1 + r][W1..W1 + TRACK_ORDER].copy_from_slice(&shaping[r]);
     }
     a[BIAS_Z][BIAS_Z] = 1.0;
     a[BIAS_X][BIAS_X] = 1.0;
+    a[PREV_Z][..VEHICLE].copy_from_slice(&b.prev_rows[0]);
+    a[PREV_PITCH][..VEHICLE].copy_from_slice(&b.prev_rows[1]);
     for m in 0..MEASUREMENTS {
         c[m][..VEHICLE].copy_from_slice(&b.c_v[m]);
-        for wheel in 0..1 {
-            let o = W1 + TRACK_ORDER * wheel;
-            c[m][o] = b.c_u[m][wheel];
-            c[m][o + 1] = b.c_u[m][WHEELS + wheel];
-        }
+        c[m][PREV_Z] = b.c_prev[m][0];
+        c[m][PREV_PITCH] = b.c_prev[m][1];
     }
     c[0][BIAS_Z] = 1.0;
     c[1][BIAS_X] = 1.0;
@@ -489,67 +643,62 @@ fn augmented(
 /// Designs the scheduled observer of `model` (design-time, f64).
 pub fn design(model: &Vertical6, cfg: &ObserverConfig) -> Result<FilterDesign, DesignError> {
     cfg.validate()?;
-    let block = vehicle_block(model, cfg)?;
+    let cont = continuous(model)?;
+    let block = vehicle_block(&cont, cfg)?;
     let dt = cfg.dt();
     let sigma2 = cfg.noise_density * cfg.noise_density * cfg.noise_bandwidth_hz
         + cfg.model_error_m_s2 * cfg.model_error_m_s2;
     let r: Mat<2, 2> = [[sigma2, 0.0], [0.0, sigma2]];
-    let mut gains = [GainPoint {
+    let empty = GainPoint {
         k: [[0.0; MEASUREMENTS]; STATES],
         whiten: [[0.0; MEASUREMENTS]; MEASUREMENTS],
         variance: [0.0; MEASUREMENTS],
         log_det: 0.0,
+    };
+    let mut gains = [[empty; SPEED_POINTS]; LEVELS];
+    let mut speeds = [SpeedPoint {
         shaping: [[0.0; TRACK_ORDER]; TRACK_ORDER],
+        track_in: [[0.0; TRACK_ORDER]; VEHICLE],
     }; SPEED_POINTS];
-    let mut spectral_radius = 0.0f64;
-    for (p, gain) in gains.iter_mut().enumerate() {
+    let mut stability_margin = f64::INFINITY;
+    for (p, point) in speeds.iter_mut().enumerate() {
         let v = f64::from(SPEED_GRID_M_S[p]);
-        let mut at = shaping_matrix(cfg, v);
-        for row in &mut at {
-            for x in row.iter_mut() {
-                *x *= dt;
-            }
-        }
-        let shaping = expm(&at)?;
-        let (a, c) = augmented(&block, &shaping);
-        let mut q = zeros::<STATES, STATES>();
-        // White jerk of intensity q v⁵ through a triple integrator over dt.
-        let qt = cfg.spatial_intensity() * libm::pow(v, 5.0);
-        let (d2, d3) = (dt * dt, dt * dt * dt);
-        let (d4, d5) = (d3 * dt, d3 * d2);
-        let block = [
-            [d5 / 20.0, d4 / 8.0, d3 / 6.0],
-            [d4 / 8.0, d3 / 3.0, d2 / 2.0],
-            [d3 / 6.0, d2 / 2.0, dt],
-        ];
-        for wheel in 0..1 {
-            let o = W1 + TRACK_ORDER * wheel;
-            for r in 0..TRACK_ORDER {
-                for c in 0..TRACK_ORDER {
-                    q[o + r][o + c] = qt * block[r][c];
-                }
-            }
-        }
-        q[BIAS_Z][BIAS_Z] = cfg.bias_walk * cfg.bias_walk * dt;
-        q[BIAS_X][BIAS_X] = cfg.bias_walk * cfg.bias_walk * dt;
-        let sol = dare(&a, &c, &q, &r).map_err(|error| DesignError::Kalman {
-            speed_point: p as u8,
-            error,
-        })?;
-        spectral_radius = spectral_radius.max(sol.spectral_radius);
-        let l = cholesky(&sol.s)?;
-        let l_inv = Lu::new(&l)?.inverse();
-        let det = sol.s[0][0] * sol.s[1][1] - sol.s[0][1] * sol.s[1][0];
-        *gain = GainPoint {
-            k: f32m(&sol.k),
-            whiten: [
-                [l_inv[0][0] as f32, 0.0],
-                [l_inv[1][0] as f32, l_inv[1][1] as f32],
-            ],
-            variance: [sol.s[0][0] as f32, sol.s[1][1] as f32],
-            log_det: libm::log(det) as f32,
+        let at = shaping_matrix(cfg, v);
+        let shaping = expm(&scale(dt, &at))?;
+        let track = track_coupling(&cont, &at, dt)?;
+        *point = SpeedPoint {
             shaping: f32m(&shaping),
+            track_in: f32m(&track),
         };
+        let (a, c) = augmented(&block, &shaping, &track);
+        for (level, by_speed) in gains.iter_mut().enumerate() {
+            // White jerk of intensity q v⁵ (the spatial intensity in time).
+            let jerk = cfg.spatial_intensity() * TRACK_LEVELS[level] * libm::pow(v, 5.0);
+            let driven = driven_noise(&cont, &at, jerk, dt)?;
+            let mut q = zeros::<STATES, STATES>();
+            for i in 0..DRIVEN {
+                q[i][..DRIVEN].copy_from_slice(&driven[i]);
+            }
+            q[BIAS_Z][BIAS_Z] = cfg.bias_walk * cfg.bias_walk * dt;
+            q[BIAS_X][BIAS_X] = cfg.bias_walk * cfg.bias_walk * dt;
+            let sol = dare(&a, &c, &q, &r).map_err(|error| DesignError::Kalman {
+                speed_point: p as u8,
+                error,
+            })?;
+            stability_margin = stability_margin.min(1.0 - sol.spectral_radius);
+            let l = cholesky(&sol.s)?;
+            let l_inv = Lu::new(&l)?.inverse();
+            let det = sol.s[0][0] * sol.s[1][1] - sol.s[0][1] * sol.s[1][0];
+            by_speed[p] = GainPoint {
+                k: f32m(&sol.k),
+                whiten: [
+                    [l_inv[0][0] as f32, 0.0],
+                    [l_inv[1][0] as f32, l_inv[1][1] as f32],
+                ],
+                variance: [sol.s[0][0] as f32, sol.s[1][1] as f32],
+                log_det: libm::log(det) as f32,
+            };
+        }
     }
     Ok(FilterDesign {
         vehicle: VehicleBlock {
@@ -557,10 +706,12 @@ pub fn design(model: &Vertical6, cfg: &ObserverConfig) -> Result<FilterDesign, D
             gamma: f32m(&block.gamma),
             gamma_rate: f32m(&block.gamma_rate),
             c_v: f32m(&block.c_v),
-            c_u: f32m(&block.c_u),
+            c_prev: f32m(&block.c_prev),
+            prev_rows: f32m(&block.prev_rows),
         },
+        speeds,
         gains,
-        spectral_radius: spectral_radius as f32,
+        stability_margin: stability_margin as f32,
     })
 }
 
@@ -582,20 +733,6 @@ pub fn schedule_position(speed_m_s: f32) -> (usize, f32) {
 
 fn lerp(a: f32, b: f32, t: f32) -> f32 {
     a + (b - a) * t
-}
-
-fn lerp_gain(a: &GainPoint, b: &GainPoint, t: f32) -> GainPoint {
-    GainPoint {
-        k: core::array::from_fn(|i| core::array::from_fn(|j| lerp(a.k[i][j], b.k[i][j], t))),
-        whiten: core::array::from_fn(|i| {
-            core::array::from_fn(|j| lerp(a.whiten[i][j], b.whiten[i][j], t))
-        }),
-        variance: core::array::from_fn(|i| lerp(a.variance[i], b.variance[i], t)),
-        log_det: lerp(a.log_det, b.log_det, t),
-        shaping: core::array::from_fn(|i| {
-            core::array::from_fn(|j| lerp(a.shaping[i][j], b.shaping[i][j], t))
-        }),
-    }
 }
 
 /// What one observer update saw.
@@ -625,36 +762,60 @@ pub struct Filter {
     x: [f32; STATES],
     /// `x̂[k−1|k−1]`, the last corrected estimate.
     filtered: [f32; STATES],
-    gain: GainPoint,
-    /// `1/√S_ii` of `gain`, kept off the per-step path.
-    inv_sd: [f32; MEASUREMENTS],
+    /// Where the speed falls in the schedule: lower point, weight of the
+    /// upper. The constants are interpolated as they are used, not copied:
+    /// a board runs 25 filters.
+    point: usize,
+    weight: f32,
     scheduled_at: f32,
+    level: usize,
 }
 
 impl Filter {
-    /// A filter at rest (`x̂ = 0`), scheduled for `speed_m_s`.
-    pub fn new(design: &FilterDesign, speed_m_s: f32) -> Self {
+    /// A filter at rest (`x̂ = 0`) at track level `level` (an index of
+    /// [`TRACK_LEVELS`], clamped), scheduled for `speed_m_s`.
+    pub fn new(level: usize, speed_m_s: f32) -> Self {
         let mut f = Self {
             x: [0.0; STATES],
             filtered: [0.0; STATES],
-            gain: design.gains[0],
-            inv_sd: [0.0; MEASUREMENTS],
+            point: 0,
+            weight: 0.0,
             scheduled_at: f32::NAN,
+            level: level.min(LEVELS - 1),
         };
-        f.schedule(design, speed_m_s);
+        f.schedule(speed_m_s);
         f
     }
 
-    /// Re-interpolates the gains if the speed moved by more than
+    /// The track level the filter runs at.
+    pub fn level(&self) -> usize {
+        self.level
+    }
+
+    /// Moves to track level `level` (clamped); the state carries over.
+    pub fn set_level(&mut self, level: usize) {
+        self.level = level.min(LEVELS - 1);
+    }
+
+    /// Re-positions the schedule if the speed moved by more than
     /// [`RESCHEDULE_M_S`] since the last time.
-    pub fn schedule(&mut self, design: &FilterDesign, speed_m_s: f32) {
+    pub fn schedule(&mut self, speed_m_s: f32) {
         let moved = libm::fabsf(speed_m_s - self.scheduled_at);
         if moved.is_nan() || moved > RESCHEDULE_M_S {
-            let (i, t) = schedule_position(speed_m_s);
-            self.gain = lerp_gain(&design.gains[i], &design.gains[i + 1], t);
-            self.inv_sd = self.gain.variance.map(|v| 1.0 / libm::sqrtf(v));
+            (self.point, self.weight) = schedule_position(speed_m_s);
             self.scheduled_at = speed_m_s;
         }
+    }
+
+    /// The gains at the scheduled speed and level.
+    fn gain<'a>(&self, design: &'a FilterDesign) -> (&'a GainPoint, &'a GainPoint, f32) {
+        let g = &design.gains[self.level];
+        (&g[self.point], &g[self.point + 1], self.weight)
+    }
+
+    /// Sets the predicted state (a warm start, or a test's).
+    pub fn set_state(&mut self, x: &[f32; STATES]) {
+        self.x = *x;
     }
 
     /// The predicted state `x̂[k|k−1]`.
@@ -690,10 +851,12 @@ impl Filter {
         ]
     }
 
-    fn predicted_measurement(&self, v: &VehicleBlock, known: &[f32; KNOWN]) -> [f32; MEASUREMENTS] {
-        let u = Self::inputs(&self.x, known);
+    fn predicted_measurement(&self, v: &VehicleBlock) -> [f32; MEASUREMENTS] {
         let bias = [self.x[BIAS_Z], self.x[BIAS_X]];
-        core::array::from_fn(|m| dot(&v.c_v[m], &self.x[..VEHICLE]) + dot(&v.c_u[m], &u) + bias[m])
+        let prev = [self.x[PREV_Z], self.x[PREV_PITCH]];
+        core::array::from_fn(|m| {
+            dot(&v.c_v[m], &self.x[..VEHICLE]) + dot(&v.c_prev[m], &prev) + bias[m]
+        })
     }
 
     /// Measurement update with `y` (when `Some`), then prediction to the next
@@ -704,48 +867,64 @@ impl Filter {
         design: &FilterDesign,
         y: Option<&[f32; MEASUREMENTS]>,
         known: &[f32; KNOWN],
+        known_rate: &[f32; KNOWN],
     ) -> Option<Update> {
         let vb = &design.vehicle;
         let update = y.map(|y| {
-            let yhat = self.predicted_measurement(vb, known);
+            let yhat = self.predicted_measurement(vb);
             let nu: [f32; MEASUREMENTS] = core::array::from_fn(|m| y[m] - yhat[m]);
-            let g = &self.gain;
-            let z0 = g.whiten[0][0] * nu[0];
-            let z1 = g.whiten[1][0] * nu[0] + g.whiten[1][1] * nu[1];
+            let (a, b, t) = self.gain(design);
+            let w = |r: usize, c: usize| lerp(a.whiten[r][c], b.whiten[r][c], t);
+            let z0 = w(0, 0) * nu[0];
+            let z1 = w(1, 0) * nu[0] + w(1, 1) * nu[1];
             let nis = z0 * z0 + z1 * z1;
-            for (xi, ki) in self.x.iter_mut().zip(&g.k) {
-                *xi += ki[0] * nu[0] + ki[1] * nu[1];
+            for ((xi, ka), kb) in self.x.iter_mut().zip(&a.k).zip(&b.k) {
+                *xi += lerp(ka[0], kb[0], t) * nu[0] + lerp(ka[1], kb[1], t) * nu[1];
             }
+            let variance: [f32; MEASUREMENTS] =
+                core::array::from_fn(|m| lerp(a.variance[m], b.variance[m], t));
             Update {
                 nu,
-                normalised: core::array::from_fn(|m| nu[m] * self.inv_sd[m]),
-                variance: g.variance,
+                normalised: core::array::from_fn(|m| nu[m] / libm::sqrtf(variance[m])),
+                variance,
                 nis,
-                log_likelihood: -0.5 * (nis + g.log_det),
+                log_likelihood: -0.5 * (nis + lerp(a.log_det, b.log_det, t)),
             }
         });
         self.filtered = self.x;
-        self.predict(vb, known);
+        self.predict(design, known, known_rate);
         update
     }
 
-    fn predict(&mut self, vb: &VehicleBlock, known: &[f32; KNOWN]) {
+    fn predict(&mut self, design: &FilterDesign, known: &[f32; KNOWN], known_rate: &[f32; KNOWN]) {
+        let vb = &design.vehicle;
+        let (p, q, t) = (
+            &design.speeds[self.point],
+            &design.speeds[self.point + 1],
+            self.weight,
+        );
         let x = self.x;
         let u = Self::inputs(&x, known);
+        let kr = known_rate;
         let rates = [
-            x[W1_RATE], known[1], known[3], known[5], x[W1_ACC], 0.0, 0.0, 0.0,
+            x[W1_RATE], kr[0], kr[2], kr[4], x[W1_ACC], kr[1], kr[3], kr[5],
         ];
+        let track = &x[W1..W1 + TRACK_ORDER];
         for i in 0..VEHICLE {
+            let coupling: f32 = (0..TRACK_ORDER)
+                .map(|r| lerp(p.track_in[i][r], q.track_in[i][r], t) * track[r])
+                .sum();
             self.x[i] = dot(&vb.phi[i], &x[..VEHICLE])
                 + dot(&vb.gamma[i], &u)
-                + dot(&vb.gamma_rate[i], &rates);
+                + dot(&vb.gamma_rate[i], &rates)
+                + coupling;
         }
-        let s = &self.gain.shaping;
-        {
-            let o = W1;
-            for r in 0..TRACK_ORDER {
-                self.x[o + r] = dot(&s[r], &x[o..o + TRACK_ORDER]);
-            }
+        self.x[PREV_Z] = dot(&vb.prev_rows[0], &x[..VEHICLE]);
+        self.x[PREV_PITCH] = dot(&vb.prev_rows[1], &x[..VEHICLE]);
+        for r in 0..TRACK_ORDER {
+            self.x[W1 + r] = (0..TRACK_ORDER)
+                .map(|c| lerp(p.shaping[r][c], q.shaping[r][c], t) * track[c])
+                .sum();
         }
     }
 
@@ -848,47 +1027,42 @@ impl<const N: usize> RearInputs<N> {
         self.last = Some((s, w, slope));
     }
 
-    /// `[w₂, ẇ₂, w₃, ẇ₃, w₄, ẇ₄]` at speed `v`.
-    pub fn known(&self, v: f32) -> [f32; KNOWN] {
+    /// `[w₂, ẇ₂, w₃, ẇ₃, w₄, ẇ₄]` for wheelset 1 at distance `s` (m), at
+    /// speed `v`.
+    pub fn known(&self, s: f64, v: f32) -> [f32; KNOWN] {
         let mut out = [0.0; KNOWN];
         for (pair, &lag) in out.chunks_exact_mut(2).zip(self.lags_m.iter()) {
-            pair.copy_from_slice(&self.at(lag, v));
+            pair.copy_from_slice(&self.at(s, lag, v));
         }
         out
     }
 
     /// `[w, ẇ]` of the first lag only (a faulted hypothesis's wheelset 2).
-    pub fn first(&self, v: f32) -> [f32; 2] {
-        self.at(self.lags_m[0], v)
+    pub fn first(&self, s: f64, v: f32) -> [f32; 2] {
+        self.at(s, self.lags_m[0], v)
     }
 
-    /// `[w, ẇ]` `lag` metres back at speed `v` (0 before the line holds it).
-    fn at(&self, lag: f32, v: f32) -> [f32; 2] {
-        // Newest point is written − 1 at next_m − step.
-        let back = lag / REAR_STEP_M;
-        let newest = self.written as f32 - 1.0;
-        let pos = newest - back + (self.since_newest() / REAR_STEP_M);
-        if pos < 0.0 || pos > newest {
+    /// `[w, ẇ]` at `s − lag` at speed `v` (0 where the line does not hold it).
+    fn at(&self, s: f64, lag: f32, v: f32) -> [f32; 2] {
+        if self.written == 0 {
             return [0.0; 2];
         }
-        let i0 = pos as u32;
-        let t = pos - i0 as f32;
-        let i1 = (i0 + 1).min(self.written - 1);
+        // The newest point, index written − 1, is at next_m − step; count
+        // back from it in f64 (an index as f32 loses the fraction on long runs).
+        let step = f64::from(REAR_STEP_M);
+        let back = (self.next_m - step - (s - f64::from(lag))) / step;
+        let whole = libm::ceil(back);
+        if !(back >= 0.0 && whole < f64::from(self.written) && whole < N as f64) {
+            return [0.0; 2];
+        }
+        let newest = self.written - 1;
+        let i0 = newest - whole as u32;
+        let t = (whole - back) as f32;
+        let i1 = (i0 + 1).min(newest);
         let (a, b) = (i0 as usize % N, i1 as usize % N);
         [
             lerp(self.height[a], self.height[b], t),
             lerp(self.slope[a], self.slope[b], t) * v,
         ]
-    }
-
-    /// Distance run past the newest point written, m.
-    fn since_newest(&self) -> f32 {
-        match self.last {
-            Some((s, _, _)) if self.written > 0 => {
-                let newest_m = self.next_m - f64::from(REAR_STEP_M);
-                (s - newest_m).clamp(0.0, f64::from(REAR_STEP_M)) as f32
-            }
-            _ => 0.0,
-        }
     }
 }

@@ -21,7 +21,9 @@
 
 use crate::event::{ElementId, ElementKind, ElementPart};
 use crate::model::{self, Vertical6};
-use crate::observer::{self, DesignError, FilterDesign, ObserverConfig, Update};
+use crate::observer::{
+    self, DesignError, FilterDesign, ObserverConfig, Update, LEVELS, NOMINAL_LEVEL,
+};
 
 /// The fraction that stands for a broken element.
 pub const BROKEN_FRACTION: f32 = 0.05;
@@ -38,6 +40,39 @@ pub const ELEMENTS: [ElementId; 6] = [
 ];
 /// Observers in the bank: healthy first, then each element at each fraction.
 pub const HYPOTHESES: usize = 1 + ELEMENTS.len() * FRACTIONS.len();
+
+/// Hypotheses whose evidence is their best over every track level (a
+/// generalised likelihood ratio over the level), healthy first: a weaker
+/// primary damper 1 reads less of the rail's velocity through the sensor
+/// above wheelset 1, which a lower level also explains, so their ranking
+/// is only right at each model's own best level. Measured on FRA 5 at
+/// 40 km/h (rail to 0.04 m), the healthy vehicle's best level is 3× the
+/// prior's; at the prior's level the broken-damper-1 hypotheses lose to
+/// secondary.damper.1 on a broken damper 1. Every other hypothesis runs at
+/// the healthy model's best level and is compared with it there.
+pub const LEVEL_HYPOTHESES: [usize; 3] = [0, 3, 4];
+/// Level filters of each [`LEVEL_HYPOTHESES`] entry besides its own at
+/// [`NOMINAL_LEVEL`].
+pub const OTHER_LEVELS: usize = LEVELS - 1;
+/// The track level of level filter `j`.
+pub const fn other_level(j: usize) -> usize {
+    if j < NOMINAL_LEVEL {
+        j
+    } else {
+        j + 1
+    }
+}
+/// Evidence a best level must gain over the current one to take over, nats.
+pub const LEVEL_HYSTERESIS: f32 = 20.0;
+
+/// Whether hypothesis `h` reads the rail under wheelset 2 from its own past
+/// estimate. The healthy one is the rail itself; the broken-damper-1 one
+/// ties its rail to the sensor so weakly that its own estimate, fed back
+/// 2.5 m later, diverged (1750 resets in 3 km on FRA 5 at 40 km/h): it
+/// reads the healthy rail.
+pub const fn reads_own_rail(h: usize) -> bool {
+    h != 0 && h != 4
+}
 
 /// The element and fraction of hypothesis `h` (`None` for the healthy one).
 pub fn hypothesis(h: usize) -> Option<(ElementId, f32)> {
@@ -98,6 +133,10 @@ pub struct SuspensionConfig {
     /// Log-likelihood margin of the best faulted hypothesis over the
     /// healthy one that declares a fault.
     pub threshold: f32,
+    /// The same for the [`LEVEL_HYPOTHESES`] (primary damper 1): their
+    /// evidence also answers to the rail's short-wave content, which no
+    /// level fits on every section.
+    pub level_threshold: f32,
     /// A fault needs an estimated fraction below this.
     pub fault_fraction: f32,
     /// Each step's log-likelihood is clipped below at this, so one outlier
@@ -110,9 +149,10 @@ pub struct SuspensionConfig {
 
 impl SuspensionConfig {
     pub const DEFAULT: Self = Self {
-        window_m: 300.0,
+        window_m: 1000.0,
         warmup_m: 100.0,
-        threshold: 300.0,
+        threshold: 1500.0,
+        level_threshold: 3000.0,
         fault_fraction: 0.75,
         min_step_log_likelihood: -25.0,
         isolation: 1000.0,
@@ -132,7 +172,15 @@ pub struct Finding {
 #[derive(Clone, Debug, PartialEq)]
 pub struct SuspensionHealth {
     config: SuspensionConfig,
+    /// Windowed log-likelihood of each bank filter (the level hypotheses'
+    /// at [`NOMINAL_LEVEL`], the others' at the followed level).
     log_likelihood: [f32; HYPOTHESES],
+    /// The level hypotheses' at their other levels.
+    level_log_likelihood: [[f32; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
+    /// The healthy model's, summed at the level the others followed.
+    followed: f32,
+    /// The level the others follow.
+    level: usize,
     usable_m: f32,
     reported: Option<Finding>,
 }
@@ -171,21 +219,63 @@ impl SuspensionHealth {
         Self {
             config: *config,
             log_likelihood: [0.0; HYPOTHESES],
+            level_log_likelihood: [[0.0; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
+            followed: 0.0,
+            level: NOMINAL_LEVEL,
             usable_m: 0.0,
             reported: None,
         }
     }
 
     /// Forgets the evidence (after a filter reset or a sensor fault); a
-    /// reported finding stays reported.
+    /// reported finding stays reported, and the followed level stays.
     pub fn restart(&mut self) {
         self.log_likelihood = [0.0; HYPOTHESES];
+        self.level_log_likelihood = [[0.0; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()];
+        self.followed = 0.0;
         self.usable_m = 0.0;
     }
 
-    /// The log-likelihood sums, healthy first.
-    pub fn log_likelihoods(&self) -> &[f32; HYPOTHESES] {
-        &self.log_likelihood
+    /// The track level the non-level hypotheses should run at.
+    pub fn level(&self) -> usize {
+        self.level
+    }
+
+    /// Level hypothesis `g`'s windowed log-likelihood at track level `l`.
+    fn at_level(&self, g: usize, l: usize) -> f32 {
+        if l == NOMINAL_LEVEL {
+            self.log_likelihood[LEVEL_HYPOTHESES[g]]
+        } else {
+            let j = if l < NOMINAL_LEVEL { l } else { l - 1 };
+            self.level_log_likelihood[g][j]
+        }
+    }
+
+    /// Level hypothesis `g`'s best level and log-likelihood there.
+    fn best_level(&self, g: usize) -> (usize, f32) {
+        (0..LEVELS).fold((NOMINAL_LEVEL, f32::NEG_INFINITY), |(bl, bv), l| {
+            let v = self.at_level(g, l);
+            if v > bv {
+                (l, v)
+            } else {
+                (bl, bv)
+            }
+        })
+    }
+
+    /// Each hypothesis's evidence over the healthy one, nats (healthy: 0):
+    /// a level hypothesis's best over levels against the healthy best, any
+    /// other's against the healthy model at the same, followed, levels.
+    pub fn margins(&self) -> [f32; HYPOTHESES] {
+        let (_, healthy_best) = self.best_level(0);
+        let mut m = [0.0; HYPOTHESES];
+        for (h, out) in m.iter_mut().enumerate().skip(1) {
+            *out = match LEVEL_HYPOTHESES.iter().position(|&g| g == h) {
+                Some(g) => self.best_level(g).1 - healthy_best,
+                None => self.log_likelihood[h] - self.followed,
+            };
+        }
+        m
     }
 
     /// The last finding reported.
@@ -198,65 +288,102 @@ impl SuspensionHealth {
         if self.usable_m < self.config.warmup_m {
             return None;
         }
-        let l = &self.log_likelihood;
-        let (best, _) = l
-            .iter()
-            .enumerate()
-            .fold((0, f32::NEG_INFINITY), |(bi, bv), (i, &v)| {
-                if v > bv {
-                    (i, v)
-                } else {
-                    (bi, bv)
-                }
-            });
-        let margin = l[best] - l[0];
-        if best == 0 || margin.is_nan() || margin <= self.config.threshold {
+        let m = self.margins();
+        let (best, margin) =
+            m.iter()
+                .enumerate()
+                .skip(1)
+                .fold((0, f32::NEG_INFINITY), |(bi, bv), (i, &v)| {
+                    if v > bv {
+                        (i, v)
+                    } else {
+                        (bi, bv)
+                    }
+                });
+        let threshold = if LEVEL_HYPOTHESES.contains(&best) {
+            self.config.level_threshold
+        } else {
+            self.config.threshold
+        };
+        if best == 0 || margin.is_nan() || margin <= threshold {
             return None;
         }
         let e = (best - 1) / FRACTIONS.len();
         let base = 1 + e * FRACTIONS.len();
         // Isolation: the runner-up among the other elements.
-        let runner_up = l
+        let runner_up = m
             .iter()
             .enumerate()
             .skip(1)
             .filter(|(i, _)| (i - 1) / FRACTIONS.len() != e)
             .map(|(_, &v)| v)
             .fold(f32::NEG_INFINITY, f32::max);
-        let separation = l[best] - runner_up;
+        let separation = margin - runner_up;
         if separation.is_nan() || separation <= self.config.isolation {
             return None;
         }
-        let fraction = interpolate_fraction(l[0], l[base], l[base + 1]);
+        let fraction = interpolate_fraction(0.0, m[base], m[base + 1]);
         (fraction < self.config.fault_fraction).then_some(Finding {
             element: ELEMENTS[e],
             fraction,
         })
     }
 
-    /// Adds one bank step run `distance_m` since the last. Returns a new
-    /// finding to report: a first fault, another element, or a fraction that
-    /// moved by more than 0.2 from the last report.
+    fn clipped(&self, u: &Update) -> f32 {
+        if u.log_likelihood.is_finite() {
+            u.log_likelihood.max(self.config.min_step_log_likelihood)
+        } else {
+            self.config.min_step_log_likelihood
+        }
+    }
+
+    /// Adds one bank step run `distance_m` since the last: `bank` from the
+    /// bank's filters, `levels` from the level hypotheses' other levels.
+    /// Returns a new finding to report: a first fault, another element, or
+    /// a fraction that moved by more than 0.2 from the last report.
     pub fn update(
         &mut self,
-        updates: &[Option<Update>; HYPOTHESES],
+        bank: &[Option<Update>; HYPOTHESES],
+        levels: &[[Option<Update>; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
         distance_m: f32,
     ) -> Option<Finding> {
-        if updates.iter().any(|u| u.is_none()) || distance_m.is_nan() || distance_m < 0.0 {
+        let complete = bank
+            .iter()
+            .chain(levels.iter().flatten())
+            .all(|u| u.is_some());
+        if !complete || distance_m.is_nan() || distance_m < 0.0 {
             return None;
         }
         let forget = libm::expf(-distance_m / self.config.window_m);
-        for (l, u) in self.log_likelihood.iter_mut().zip(updates) {
-            if let Some(u) = u {
-                let step = if u.log_likelihood.is_finite() {
-                    u.log_likelihood.max(self.config.min_step_log_likelihood)
-                } else {
-                    self.config.min_step_log_likelihood
-                };
-                *l = forget * *l + step;
+        // The healthy step at the level the others ran at this step.
+        let healthy_here = if self.level == NOMINAL_LEVEL {
+            bank[0]
+        } else {
+            let j = if self.level < NOMINAL_LEVEL {
+                self.level
+            } else {
+                self.level - 1
+            };
+            levels[0][j]
+        };
+        let step = healthy_here.map_or(self.config.min_step_log_likelihood, |u| self.clipped(&u));
+        self.followed = forget * self.followed + step;
+        for h in 0..HYPOTHESES {
+            let step = bank[h].map_or(self.config.min_step_log_likelihood, |u| self.clipped(&u));
+            self.log_likelihood[h] = forget * self.log_likelihood[h] + step;
+        }
+        for g in 0..LEVEL_HYPOTHESES.len() {
+            for j in 0..OTHER_LEVELS {
+                let step =
+                    levels[g][j].map_or(self.config.min_step_log_likelihood, |u| self.clipped(&u));
+                self.level_log_likelihood[g][j] = forget * self.level_log_likelihood[g][j] + step;
             }
         }
         self.usable_m += distance_m;
+        let (best, value) = self.best_level(0);
+        if best != self.level && value > self.at_level(0, self.level) + LEVEL_HYSTERESIS {
+            self.level = best;
+        }
         let finding = self.assess()?;
         let new = match self.reported {
             None => true,

@@ -2,6 +2,7 @@
 //! f32 run against its f64 reference.
 #![allow(clippy::needless_range_loop)]
 
+mod common;
 use railmon_core::linalg::{expm, generalized_symmetric_eigen, mul, zoh, Mat};
 use railmon_core::model::{half12, vertical10, Half12};
 use railmon_core::presets::AALRT;
@@ -54,13 +55,7 @@ fn hold_of_the_half_car_matches_quadrature_and_the_semigroup_law() {
     let mut integral = [[0.0; 8]; 24];
     for k in 0..=n {
         let tau = h * k as f64 / n as f64;
-        let w = if k == 0 || k == n {
-            1.0
-        } else if k % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
+        let w = common::simpson_weight(k, n);
         let e = expm(&scale(tau, &ss.a)).unwrap();
         let eb = mul(&e, &ss.b);
         for i in 0..24 {

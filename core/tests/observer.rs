@@ -3,6 +3,7 @@
 // Matrix assembly reads best with the indices of the equations.
 #![allow(clippy::needless_range_loop)]
 
+mod common;
 use railmon_core::model::{vertical10, vertical6};
 use railmon_core::monitor::{MonitorConfig, MonitorDesign};
 use railmon_core::presets::AALRT;
@@ -14,9 +15,9 @@ fn monitor_design_for_aalrt_is_stable_at_every_speed() {
     assert_eq!(d.decimation, 4);
     for (h, f) in d.bank.iter().enumerate() {
         assert!(
-            f.spectral_radius < 1.0,
-            "hypothesis {h}: {}",
-            f.spectral_radius
+            f.stability_margin > 0.0,
+            "hypothesis {h}: 1 − ρ = {}",
+            f.stability_margin
         );
     }
 }
@@ -164,21 +165,23 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
     let p = 3;
     let v = SPEED_GRID_M_S[p] as f64;
     let dt = 1.0 / d.observer_rate_hz;
+    let sp = &fd.speeds[p];
     // Assemble the augmented model again from the runtime blocks.
     let mut a = [[0.0f64; STATES]; STATES];
     let mut c = [[0.0f64; STATES]; 2];
     for i in 0..12 {
         for j in 0..12 {
             a[i][j] = vb.phi[i][j] as f64;
+            a[PREV_Z][j] = vb.prev_rows[0][j] as f64;
+            a[PREV_PITCH][j] = vb.prev_rows[1][j] as f64;
         }
-        a[i][W1] = vb.gamma[i][0] as f64;
-        a[i][W1_RATE] = (vb.gamma[i][4] + vb.gamma_rate[i][0]) as f64;
-        a[i][W1_ACC] = vb.gamma_rate[i][4] as f64;
+        for r in 0..TRACK_ORDER {
+            a[i][W1 + r] = sp.track_in[i][r] as f64;
+        }
     }
-    let sh = fd.gains[p].shaping;
     for r in 0..TRACK_ORDER {
         for s in 0..TRACK_ORDER {
-            a[W1 + r][W1 + s] = sh[r][s] as f64;
+            a[W1 + r][W1 + s] = sp.shaping[r][s] as f64;
         }
     }
     a[BIAS_Z][BIAS_Z] = 1.0;
@@ -187,22 +190,47 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
         for j in 0..12 {
             c[m][j] = vb.c_v[m][j] as f64;
         }
-        c[m][W1] = vb.c_u[m][0] as f64;
-        c[m][W1_RATE] = vb.c_u[m][4] as f64;
+        c[m][PREV_Z] = vb.c_prev[m][0] as f64;
+        c[m][PREV_PITCH] = vb.c_prev[m][1] as f64;
     }
     c[0][BIAS_Z] = 1.0;
     c[1][BIAS_X] = 1.0;
-    let mut q = [[0.0f64; STATES]; STATES];
+    // The process noise by quadrature, not Van Loan's exponential: the
+    // vehicle with wheelset 1's shaping filter (companion form of
+    // (s + Ω_r v)(s + Ω_c v)(s + Ω_s v)), white jerk of intensity q v⁵.
+    const D: usize = 15;
+    let ss = railmon_core::statespace::state_space::<6, 4, 12, 8>(
+        &railmon_core::model::vertical6(&AALRT.params).unwrap(),
+    )
+    .unwrap();
+    let (p1, p2, p3) = (oc.omega_r * v, oc.omega_c * v, oc.omega_s * v);
+    let mut g = [[0.0f64; D]; D];
+    for i in 0..12 {
+        g[i][..12].copy_from_slice(&ss.a[i]);
+        g[i][12] = ss.b[i][0];
+        g[i][13] = ss.b[i][4];
+    }
+    g[12][13] = 1.0;
+    g[13][14] = 1.0;
+    g[14][12] = -p1 * p2 * p3;
+    g[14][13] = -(p1 * p2 + p1 * p3 + p2 * p3);
+    g[14][14] = -(p1 + p2 + p3);
     let qt = std::f64::consts::PI * oc.track_level * oc.omega_s * oc.omega_s * v.powi(5);
-    let blk = [
-        [dt.powi(5) / 20.0, dt.powi(4) / 8.0, dt.powi(3) / 6.0],
-        [dt.powi(4) / 8.0, dt.powi(3) / 3.0, dt.powi(2) / 2.0],
-        [dt.powi(3) / 6.0, dt.powi(2) / 2.0, dt],
-    ];
-    for r in 0..3 {
-        for s in 0..3 {
-            q[W1 + r][W1 + s] = qt * blk[r][s];
+    let n = 64;
+    let mut qd = [[0.0f64; D]; D];
+    for k in 0..=n {
+        let tau = dt * k as f64 / n as f64;
+        let e = railmon_core::linalg::expm(&railmon_core::linalg::scale(tau, &g)).unwrap();
+        let w = common::simpson_weight(k, n);
+        for i in 0..D {
+            for j in 0..D {
+                qd[i][j] += w * dt / (3.0 * n as f64) * qt * e[i][14] * e[j][14];
+            }
         }
+    }
+    let mut q = [[0.0f64; STATES]; STATES];
+    for i in 0..D {
+        q[i][..D].copy_from_slice(&qd[i]);
     }
     q[BIAS_Z][BIAS_Z] = oc.bias_walk * oc.bias_walk * dt;
     q[BIAS_X][BIAS_X] = q[BIAS_Z][BIAS_Z];
@@ -210,6 +238,7 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
     let r = [[s2, 0.0], [0.0, s2]];
     let kd =
         KalmanDesign::<STATES, 2, 1>::new(&a, &[[0.0]; STATES], &c, &[[0.0]; 2], &q, &r).unwrap();
+    let fd_k = &fd.gains[NOMINAL_LEVEL][p];
     // Same gains (the design's f32 rounding of a few-digit matrix aside)...
     let scale = kd
         .solution
@@ -219,18 +248,18 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
         .fold(0.0f64, |m, v| m.max(v.abs()));
     for i in 0..STATES {
         for m in 0..2 {
-            let diff = (kd.solution.k[i][m] - fd.gains[p].k[i][m] as f64).abs();
+            let diff = (kd.solution.k[i][m] - fd_k.k[i][m] as f64).abs();
             assert!(
                 diff <= 1e-4 * scale,
                 "K[{i}][{m}] {} vs {}",
                 kd.solution.k[i][m],
-                fd.gains[p].k[i][m]
+                fd_k.k[i][m]
             );
         }
     }
     // ...and the same estimates on the same measurements.
     let mut kf = kd.filter();
-    let mut f = Filter::new(fd, v as f32);
+    let mut f = Filter::new(NOMINAL_LEVEL, v as f32);
     let mut worst = 0.0f32;
     for k in 0..3000 {
         let t = k as f32 * 0.004;
@@ -239,7 +268,7 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
             0.01 * (3.0 * t).sin(),
         ];
         kf.update(&y, &[0.0]);
-        f.step(fd, Some(&y), &[0.0; KNOWN]);
+        f.step(fd, Some(&y), &[0.0; KNOWN], &[0.0; KNOWN]);
         let (a, b) = (kf.state()[W1], f.filtered()[W1]);
         worst = worst.max((a - b).abs());
     }
@@ -279,8 +308,8 @@ fn rear_inputs_return_what_was_written_lag_metres_back() {
         short.push(s, 0.001 * s as f32, 0.001 * v, v);
     }
     let s_now = 3999.0 * 0.011;
-    let known = r.known(v);
-    let bogie = short.first(v);
+    let known = r.known(s_now, v);
+    let bogie = short.first(s_now, v);
     assert!((bogie[0] - known[0]).abs() < 1e-6 && (bogie[1] - known[1]).abs() < 1e-9);
     assert!(
         !RearInputs::<BOGIE_LINE_CAPACITY>::fits([5.0; 3]),
@@ -542,5 +571,128 @@ fn divergence_needs_persistent_misfit_not_isolated_impacts() {
     assert!(
         (8.6..9.0).contains(&first),
         "first diverged reset at {first}"
+    );
+}
+
+/// The observer's step against an independent integration: the vertical6
+/// model by RK4 at 1/64 of the step, driven through wheelset 1 by its
+/// shaping filter (noise-free, from a non-zero start) and through wheelsets
+/// 2–4 by rails moving at constant rates. The runtime step must land on the
+/// same vehicle state, and its measurement rows must give the block mean of
+/// the accelerometer's readings (Simpson over the block).
+#[test]
+fn observer_step_and_block_mean_match_a_fine_integration() {
+    use railmon_core::observer::*;
+    let cfg = railmon_core::monitor::MonitorConfig::new(AALRT.params, 1000.0);
+    let d = railmon_core::monitor::MonitorDesign::new(&cfg).unwrap();
+    let oc = d.config.observer;
+    let fd = &d.bank[0];
+    let vb = &fd.vehicle;
+    let p = 3;
+    let v = f64::from(SPEED_GRID_M_S[p]);
+    let dt = 1.0 / d.observer_rate_hz;
+    let m = railmon_core::model::vertical6(&AALRT.params).unwrap();
+    let ss = railmon_core::statespace::state_space::<6, 4, 12, 8>(&m).unwrap();
+    let (p1, p2, p3) = (oc.omega_r * v, oc.omega_c * v, oc.omega_s * v);
+    let shaping = |s: &[f64; 3]| {
+        [
+            s[1],
+            s[2],
+            -p1 * p2 * p3 * s[0] - (p1 * p2 + p1 * p3 + p2 * p3) * s[1] - (p1 + p2 + p3) * s[2],
+        ]
+    };
+    // Rear rails: w_j(t) = w0_j + r_j t, ẇ_j(t) = r_j + a_j t.
+    let (w0, r, acc) = (
+        [1e-3, -2e-3, 5e-4],
+        [2e-3, 1e-3, -3e-3],
+        [0.05, -0.02, 0.01],
+    );
+    let inputs = |s: &[f64; 3], t: f64| {
+        let mut u = [0.0; 8];
+        u[0] = s[0];
+        u[4] = s[1];
+        for j in 0..3 {
+            u[1 + j] = w0[j] + r[j] * t + 0.5 * acc[j] * t * t;
+            u[5 + j] = r[j] + acc[j] * t;
+        }
+        u
+    };
+    // Deriv of [x (12); s (3)].
+    let f = |y: &[f64; 15], t: f64| {
+        let x: [f64; 12] = core::array::from_fn(|i| y[i]);
+        let s = [y[12], y[13], y[14]];
+        let dx = ss.derivative(&x, &inputs(&s, t));
+        let ds = shaping(&s);
+        let mut out = [0.0; 15];
+        out[..12].copy_from_slice(&dx);
+        out[12..].copy_from_slice(&ds);
+        out
+    };
+    let mut y = [0.0f64; 15];
+    for (i, yi) in y.iter_mut().enumerate().take(12) {
+        *yi = 1e-4 * ((i as f64) * 0.7).sin();
+    }
+    y[12..].copy_from_slice(&[2e-3, 4e-3, -0.3]);
+    let y0 = y;
+    let n = 64;
+    let h = dt / n as f64;
+    // The sensor's vertical acceleration at (y, t), and its samples over the block.
+    let (bz, bp) = (2usize, 3usize);
+    let z_acc = |y: &[f64; 15], t: f64| {
+        let dy = f(y, t);
+        dy[6 + bz] + oc.mount_x_m * dy[6 + bp]
+    };
+    let mut mean = common::simpson_weight(0, n) * z_acc(&y, 0.0);
+    for k in 0..n {
+        let t = k as f64 * h;
+        let k1 = f(&y, t);
+        let a: [f64; 15] = core::array::from_fn(|i| y[i] + 0.5 * h * k1[i]);
+        let k2 = f(&a, t + 0.5 * h);
+        let b: [f64; 15] = core::array::from_fn(|i| y[i] + 0.5 * h * k2[i]);
+        let k3 = f(&b, t + 0.5 * h);
+        let c: [f64; 15] = core::array::from_fn(|i| y[i] + h * k3[i]);
+        let k4 = f(&c, t + h);
+        y = core::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        mean += common::simpson_weight(k + 1, n) * z_acc(&y, t + h);
+    }
+    // (1/T) ∫ over the block by composite Simpson.
+    mean *= h / 3.0 / dt;
+    // The runtime step from y0 with the rear rails at t = 0 and their secants.
+    let mut known = [0.0f32; KNOWN];
+    let mut rate = [0.0f32; KNOWN];
+    let u0 = inputs(&[0.0; 3], 0.0);
+    let u1 = inputs(&[0.0; 3], dt);
+    for j in 0..3 {
+        known[2 * j] = u0[1 + j] as f32;
+        known[2 * j + 1] = u0[5 + j] as f32;
+        rate[2 * j] = ((u1[1 + j] - u0[1 + j]) / dt) as f32;
+        rate[2 * j + 1] = ((u1[5 + j] - u0[5 + j]) / dt) as f32;
+    }
+    let mut filt = Filter::new(NOMINAL_LEVEL, v as f32);
+    let mut x0 = [0.0f32; STATES];
+    for i in 0..12 {
+        x0[i] = y0[i] as f32;
+    }
+    x0[W1..W1 + 3].copy_from_slice(&[y0[12] as f32, y0[13] as f32, y0[14] as f32]);
+    filt.set_state(&x0);
+    filt.step(fd, None, &known, &rate);
+    let x1 = filt.state();
+    let scale = y.iter().take(12).fold(0.0f64, |m, v| m.max(v.abs()));
+    for i in 0..12 {
+        let diff = (f64::from(x1[i]) - y[i]).abs();
+        assert!(diff < 1e-4 * scale, "state {i}: {} vs {}", x1[i], y[i]);
+    }
+    // The z row on the state at the block's end and the velocities one step back.
+    let prev = [y0[6 + bz] + oc.mount_x_m * y0[6 + bp], y0[6 + bp]];
+    let row: f64 = (0..12).map(|j| f64::from(vb.c_v[0][j]) * y[j]).sum::<f64>()
+        + f64::from(vb.c_prev[0][0]) * prev[0]
+        + f64::from(vb.c_prev[0][1]) * prev[1];
+    eprintln!(
+        "block mean {mean:.6e} m/s², rows {row:.6e}, end-point {:.6e}",
+        z_acc(&y, dt)
+    );
+    assert!(
+        (row - mean).abs() < 1e-3 * mean.abs().max(1e-3),
+        "block mean {mean} m/s², rows {row}"
     );
 }

@@ -10,20 +10,22 @@
 //! The rail's spectrum is the variable. Drawn from the observer's own prior
 //! (`ObserverConfig::DEFAULT`'s shaping spectrum, waves to 300 rad/m) the
 //! ranking is right. Drawn from the same spectrum cut at 1 m wavelength, as
-//! railmon's generators make track, it is not: the sensor above wheelset 1
+//! railmon's generators made track until they ran to 5 cm, it is not: the
+//! sensor above wheelset 1
 //! reads the rail's velocity through primary damper 1 (feedthrough
 //! `c₁ (1/m_b + a²/I_b)` = 29 s⁻¹ on the AALRT car), the prior expects
 //! short-wave rail velocity the cut rail lacks, and the hypotheses with a
 //! weak damper 1, which expect less of it, predict the healthy vehicle
-//! better than the healthy model does. That open defect of issue 5 is the
-//! ignored test below.
+//! better than the healthy model does. That is the ignored test below: the
+//! bank needs the rail's short waves, and the monitor's level search (see
+//! `suspension::LEVEL_HYPOTHESES`) does not make up for a hole in them.
 // Matrix assembly reads best with the indices of the equations.
 #![allow(clippy::needless_range_loop)]
 
 use railmon_core::event::{ElementId, ElementKind, ElementPart};
 use railmon_core::model::vertical6;
 use railmon_core::monitor::{MonitorConfig, MonitorDesign};
-use railmon_core::observer::{Filter, KNOWN};
+use railmon_core::observer::{Filter, KNOWN, NOMINAL_LEVEL};
 use railmon_core::presets::AALRT;
 use railmon_core::statespace::state_space;
 use railmon_core::suspension::{self, HYPOTHESES};
@@ -78,7 +80,10 @@ fn evidence(fault: Option<(ElementId, f32)>, waves: &[(f64, f64, f64)]) -> [f64;
     let (bank, oc) = (&design.bank, design.config.observer);
     let decimation = design.decimation as usize;
     let v = SPEED_M_S;
-    let mut filters: Vec<Filter> = bank.iter().map(|b| Filter::new(b, v as f32)).collect();
+    let mut filters: Vec<Filter> = bank
+        .iter()
+        .map(|_| Filter::new(NOMINAL_LEVEL, v as f32))
+        .collect();
     // Each wheel's sines as phasors, advanced by k v / fs per sample.
     let lags: Vec<f64> = (0..4).map(|w| m.wheel_x[0] - m.wheel_x[w]).collect();
     let mut phasors: Vec<Vec<(f64, f64)>> = lags
@@ -97,7 +102,6 @@ fn evidence(fault: Option<(ElementId, f32)>, waves: &[(f64, f64, f64)]) -> [f64;
     let (bz, bp) = (2, 3);
     let mut x = [0.0; 12];
     let mut y_sum = [0.0f64; 2];
-    let mut known_sum = [0.0f64; KNOWN];
     let mut log_likelihood = [0.0f64; HYPOTHESES];
     let samples = (RUN_M / v * FS) as usize;
     for i in 0..samples {
@@ -117,18 +121,36 @@ fn evidence(fault: Option<(ElementId, f32)>, waves: &[(f64, f64, f64)]) -> [f64;
         let dx = ss.derivative(&x, &u);
         y_sum[0] += dx[6 + bz] + oc.mount_x_m * dx[6 + bp];
         y_sum[1] += railmon_core::GRAVITY * x[bp];
-        for (j, w) in (1..4).enumerate() {
-            known_sum[2 * j] += u[w];
-            known_sum[2 * j + 1] += u[4 + w];
-        }
         if (i + 1) % decimation == 0 {
             let n = decimation as f64;
             let y = y_sum.map(|s| (s / n) as f32);
-            let known = known_sum.map(|s| (s / n) as f32);
-            (y_sum, known_sum) = ([0.0; 2], [0.0; KNOWN]);
+            y_sum = [0.0; 2];
+            // The rear rails at the state's time, the block's end (half a
+            // sample after sample i; the phasors are already at i + 1), and
+            // their secants over the next step, as the monitor feeds them.
+            let at = |w: usize, d: f64| {
+                let (mut h, mut slope) = (0.0, 0.0);
+                for ((c, s), &(k, a, _)) in phasors[w].iter().zip(waves) {
+                    let (cd, sd) = ((k * v * d).cos(), (k * v * d).sin());
+                    h += a * (s * cd + c * sd);
+                    slope += a * k * (c * cd - s * sd);
+                }
+                (h, slope * v)
+            };
+            let dt = n / FS;
+            let (d0, d1) = (-0.5 / FS, -0.5 / FS + dt);
+            let mut known = [0.0f32; KNOWN];
+            let mut known_rate = [0.0f32; KNOWN];
+            for j in 0..3 {
+                let ((h0, r0), (h1, r1)) = (at(j + 1, d0), at(j + 1, d1));
+                known[2 * j] = h0 as f32;
+                known[2 * j + 1] = r0 as f32;
+                known_rate[2 * j] = ((h1 - h0) / dt) as f32;
+                known_rate[2 * j + 1] = ((r1 - r0) / dt) as f32;
+            }
             let counted = i as f64 / FS > WARMUP_S;
             for (h, f) in filters.iter_mut().enumerate() {
-                let update = f.step(&bank[h], Some(&y), &known).unwrap();
+                let update = f.step(&bank[h], Some(&y), &known, &known_rate).unwrap();
                 if counted {
                     log_likelihood[h] += f64::from(update.log_likelihood);
                 }
@@ -146,10 +168,13 @@ fn check_ranking(waves: &[(f64, f64, f64)]) {
     let healthy = evidence(None, waves);
     let broken = evidence(Some((DAMPER_1, 0.05)), waves);
     eprintln!("healthy vehicle: {healthy:.2?}\ndamper 1 at 5 %: {broken:.2?}");
-    // Measured on the prior's rail: at most +0.16 nats/m for any faulted
-    // hypothesis on the healthy vehicle (primary spring 2 at 50 %); +7.8 for
-    // damper 1 at 5 % on the faulted one (+5.0 for its 50 % hypothesis). On
-    // the rail cut at 1 m: +8.8 and +9.8, the same either way.
+    // Measured on the prior's rail: at most +0.02 nats/m for any faulted
+    // hypothesis on the healthy vehicle (primary spring 2 at 50 %); +13.3
+    // for damper 1 at 5 % on the faulted one (+9.9 for its 50 %
+    // hypothesis). On the rail cut at 1 m: +26.6 and +27.8, the same either
+    // way. (Before the observer's exact step, velocity-difference rows and
+    // secant rear inputs: +0.16, +7.8; +8.8, +9.8 with the prior's roll-off
+    // at 4 rad/m.)
     let worst = healthy[1..].iter().copied().fold(f64::MIN, f64::max);
     assert!(
         worst < 0.5,
@@ -169,7 +194,7 @@ fn bank_ranks_the_true_hypothesis_first_on_a_rail_with_the_priors_spectrum() {
 }
 
 #[test]
-#[ignore = "open defect of issue 5: on rail without waves under 1 m the weak-damper-1 hypotheses win on the healthy vehicle"]
+#[ignore = "on rail without waves under 1 m the weak-damper-1 hypotheses win on the healthy vehicle (+27 nats/m): the bank needs the short waves"]
 fn bank_ranks_the_true_hypothesis_first_on_a_rail_without_short_waves() {
     check_ranking(&rail_waves(2.0 * std::f64::consts::PI));
 }

@@ -93,6 +93,7 @@ pub struct Reporter<'d> {
 impl<'d> Reporter<'d> {
     /// A reporter running `design`; the monitor's start-up event is handed
     /// out with the first sample's frames.
+    #[inline(always)]
     pub fn new(design: &'d MonitorDesign) -> Result<Self, ConfigError> {
         Ok(Reporter {
             monitor: Monitor::new(design)?,

@@ -347,9 +347,9 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
                 let e = monitor.estimate();
                 if e.settled && e.distance_m >= next_margin_m {
                     next_margin_m = e.distance_m + 10.0;
-                    let l = monitor.log_likelihoods();
-                    for (m, &lh) in margin_sum.iter_mut().zip(l) {
-                        *m += f64::from(lh - l[0]);
+                    let l = monitor.suspension_margins();
+                    for (m, lh) in margin_sum.iter_mut().zip(l) {
+                        *m += f64::from(lh);
                     }
                     margin_n += 1;
                 }

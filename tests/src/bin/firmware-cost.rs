@@ -29,12 +29,14 @@ use serde_json::json;
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Average instructions per sample.
-const BUDGET_INSTRUCTIONS_AVG: u64 = 15_000;
-/// Flash, bytes.
-const BUDGET_FLASH: u64 = 128 * 1024;
-/// Static RAM plus stack, bytes.
-const BUDGET_RAM: u64 = 64 * 1024;
+/// Average instructions per sample: at 1 kHz, 36 % of the NUCLEO-F411RE's
+/// 84 MHz core at one instruction a cycle.
+const BUDGET_INSTRUCTIONS_AVG: u64 = 30_000;
+/// Flash, bytes: the board's program region (memory.x: sectors 0-5,
+/// 256 KiB) less 32 KiB of headroom.
+const BUDGET_FLASH: u64 = 224 * 1024;
+/// Static RAM plus stack, bytes: three quarters of the board's 128 KiB.
+const BUDGET_RAM: u64 = 96 * 1024;
 
 const RAM_START: u64 = 0x2000_0000;
 /// End of memory.x's RAM region (REPLAY starts here).
