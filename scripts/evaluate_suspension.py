@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Suspension-health figures of issue 5 (work in progress): each broken
-element of bogie 1, and 50 % dampers, on FRA 5 at 40 km/h (3 km, seed 5,
+element of bogie 1, and 50 % dampers, on FRA 5 at 40 km/h (6 km, seed 5,
 ADXL355 at +-4 g): the first `suspension_fault` event, and the bank's
 steady-state evidence rate per hypothesis (`suspension_margins` of
-summary.json: mean L_h - L_0 after three forgetting windows, divided by the
-window: nats per metre; the margin over healthy grows to about rate x 300 m).
+summary.json: mean margin over healthy after three forgetting windows,
+divided by the window: nats per metre; the margin grows to about rate x
+1000 m, the window).
 Then healthy runs with --mismatch 10 (false alarms).
 
 Usage: python3 scripts/evaluate_suspension.py   (needs a release build;
@@ -35,7 +36,7 @@ def main():
     cases = [None] + [f"{e}=0" for e in ELEMENTS] + [f"{e}=0.5" for e in DAMPERS]
     header = None
     for c in cases:
-        r = run("fra:5", 40, 5, 0, 3000, c)
+        r = run("fra:5", 40, 5, 0, 6000, c)
         mg = r["suspension_margins"]
         if header is None:
             names = [f'{m["element"]}@{m["fraction"]:.2f}' for m in mg]

@@ -68,9 +68,9 @@ pub struct MonitorArgs {
     /// Wheelset 1's run, m (default: the track's length).
     #[arg(long, value_name = "M")]
     pub distance: Option<f64>,
-    /// How the plant's rail runs between the track's points: straight lines
-    /// (a slope step at every point) or a natural cubic spline.
-    #[arg(long, value_enum, default_value_t = RailInterpolation::Linear)]
+    /// How the plant's rail runs between the track's points: a natural cubic
+    /// spline, or straight lines (a slope step at every point).
+    #[arg(long, value_enum, default_value_t = RailInterpolation::Spline)]
     pub rail: RailInterpolation,
     /// Write estimated_profile.csv, events.jsonl, comfort.csv, summary.json
     /// and plots here.

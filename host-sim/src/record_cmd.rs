@@ -451,8 +451,9 @@ mod tests {
             // The start-up transient: the random rail is not at zero under
             // the wheels at t = 0, a step on the stiff wheel-rail contact;
             // its fast wheelset motion reaches the bogie and, unfiltered
-            // at 500 Hz, clips the first ~40 ms (samples 2 to 19).
-            25,
+            // at 500 Hz, clips the first ~60 ms (samples 2 to 28 with the
+            // generator's waves down to 5 cm; 2 to 19 with waves to 1 m).
+            35,
         );
     }
 

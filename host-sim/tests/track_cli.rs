@@ -44,8 +44,17 @@ fn track_cli_generate_writes_a_track_file() {
             &["dip", "depth=0.005", "length=2", "at=50", "--length", "100"],
             801,
         ),
-        (&["fra", "5", "--seed", "7", "--length", "2000"], 8001),
-        (&["german:low", "--length", "300", "--spacing", "0.5"], 601),
+        (&["fra", "5", "--seed", "7", "--length", "2000"], 160001),
+        (
+            &[
+                "german:low,min_wavelength=2",
+                "--length",
+                "300",
+                "--spacing",
+                "0.5",
+            ],
+            601,
+        ),
     ];
     for (i, (args, points)) in cases.iter().enumerate() {
         let path = dir.path().join(format!("t{i}.csv"));
@@ -80,12 +89,12 @@ fn track_cli_generate_writes_a_track_file() {
     let p = TrackProfile::read(&a).unwrap();
     assert_eq!(
         p.meta("synthetic"),
-        Some("fra:class=2,min_wavelength=1,max_wavelength=120,length=500,spacing=0.25,seed=3")
+        Some("fra:class=2,min_wavelength=0.05,max_wavelength=120,length=500,spacing=0.0125,seed=3")
     );
     // info reads it back.
     let out = railmon(&["track", "info", a.to_str().unwrap()]);
     assert!(out.status.success(), "{}", stderr(&out));
-    assert!(String::from_utf8_lossy(&out.stdout).contains("points      2001"));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("points      40001"));
     let out = railmon(&["track", "info", "aalrt"]);
     assert!(String::from_utf8_lossy(&out.stdout).contains("0 to 115 m"));
 }

@@ -29,7 +29,7 @@ fn track_random_profiles_follow_their_spectrum_in_octave_bands() {
     let mut worst: f64 = 0.0;
     for base in RANDOM_SPECS.iter().chain(&["german:high"]) {
         for seed in [1u64, 2, 3] {
-            let text = format!("{base},length=20000,spacing=0.25,seed={seed}");
+            let text = format!("{base},length=20000,min_wavelength=1,spacing=0.25,seed={seed}");
             let p = make(&text);
             let s = spec_of(base);
             let psd = welch_psd(&p.vertical_m, 0.25, 1024).unwrap(); // 256 m segments
@@ -63,7 +63,7 @@ fn track_random_profiles_band_rms_matches_the_spectrum() {
     let mut worst: f64 = 0.0;
     for base in RANDOM_SPECS {
         for seed in [1u64, 5, 9] {
-            let text = format!("{base},length=20000,spacing=0.25,seed={seed}");
+            let text = format!("{base},length=20000,min_wavelength=1,spacing=0.25,seed={seed}");
             let p = make(&text);
             let s = spec_of(base);
             let (lo, hi) = (TAU / 25.0, TAU / 3.0);
@@ -104,13 +104,15 @@ fn track_random_profiles_are_seeded_reproducible_and_zero_mean() {
     assert_eq!(a.meta("seed"), Some("42"));
     assert_eq!(
         a.meta("synthetic"),
-        Some("fra:class=5,min_wavelength=1,max_wavelength=120,length=2000,spacing=0.25,seed=42")
+        Some(
+            "fra:class=5,min_wavelength=0.05,max_wavelength=120,length=2000,spacing=0.0125,seed=42"
+        )
     );
     assert!(a.meta("spectrum").unwrap().contains("one-sided"));
     // Default seed, length and spacing.
     let d = make("german:low");
     assert_eq!(d.meta("seed"), Some("1"));
-    assert_eq!(d.distance_m.len(), 4001);
+    assert_eq!(d.distance_m.len(), 80001);
     assert_eq!(d.length_m(), 1000.0);
 }
 

@@ -46,7 +46,10 @@ fn scratch() -> &'static Path {
     })
 }
 
-/// FRA class 5 track, 300 m at 40 km/h (27 s), the vertical-10 plant.
+/// FRA class 5 track, 300 m at 40 km/h (27 s), the vertical-10 plant; waves
+/// to 1 m only: with the generator's default 5 cm the plant's start from
+/// rest on a rail not at zero clips the sensor at t = 0.001 s (a real
+/// saturation fault), and this recording is the clean one.
 fn fra5_recording() -> &'static Path {
     static FILE: OnceLock<PathBuf> = OnceLock::new();
     FILE.get_or_init(|| {
@@ -54,7 +57,7 @@ fn fra5_recording() -> &'static Path {
         let cli = Cli::parse_from([
             "record",
             "--synthetic",
-            "fra:5,track_length=300,seed=3",
+            "fra:5,track_length=300,seed=3,min_wavelength=1",
             "--speed",
             "40",
             "--model",

@@ -241,14 +241,14 @@ pub fn carbody_indices<const N: usize, const W: usize>(model: &Model<N, W>) -> (
 /// observer's z innovation carries 0.17 m/s² r.m.s. above 20 Hz (ideal
 /// sensor), 0.016 m/s² with the same waves at 0.05 m points. The spline is
 /// the natural cubic one (de Boor, *A Practical Guide to Splines*, 2001,
-/// ch. IV).
+/// ch. IV), the default: a rail has no kinks.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
 pub enum RailInterpolation {
     /// Straight lines: the slope steps at every point.
-    #[default]
     Linear,
     /// The natural cubic spline through the points: slope and curvature
     /// continuous.
+    #[default]
     Spline,
 }
 

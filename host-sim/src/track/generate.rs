@@ -18,8 +18,8 @@
 //! | `joints` | `amplitude`, `rail_length` (both required) | `A |sin(πx/L_R)|`: thesis eq. 2-1 (`A₀|sin ωt|`, `ω = 2πV/(2L_R)`) in distance; 0 at the joints `x = nL_R`, `A` mid-rail |
 //! | `dip` | `depth`, `length` (required), `at` (middle) | `−(d/2)(1 + cos(2π(x − at)/ℓ))` for `|x − at| ≤ ℓ/2`, else 0 |
 //! | `hump` | `height`, `length` (required), `at` (middle) | as `dip`, upwards |
-//! | `fra` | `class` 1–6 (required), `min_wavelength` (1), `max_wavelength` (120) | random, FRA spectrum |
-//! | `german` | `level` `low`/`high` (required), `min_wavelength` (1), `max_wavelength` (120) | random, German spectrum |
+//! | `fra` | `class` 1–6 (required), `min_wavelength` (0.05), `max_wavelength` (120) | random, FRA spectrum |
+//! | `german` | `level` `low`/`high` (required), `min_wavelength` (0.05), `max_wavelength` (120) | random, German spectrum |
 //!
 //! Common keys: `length` (the profile's, 1000 m; for `dip` and `hump`, whose
 //! `length` is the dip's, the profile's is `track_length`, a name every kind
@@ -56,7 +56,13 @@ use std::fmt;
 
 const DEFAULT_LENGTH_M: f64 = 1000.0;
 const DEFAULT_SEED: u64 = 1;
-const DEFAULT_MIN_WAVELENGTH_M: f64 = 1.0;
+/// The formulae are fitted to waves of 1.5–300 m, but a rail has shorter
+/// ones (roughness, welds); their level continued to 5 cm is a few µm
+/// (FRA 5: 2 µm r.m.s. per third octave at 0.1 m), and a profile cut at
+/// 1 m leaves a hole in the band the monitor's observers see (at 40 km/h
+/// 1 m is 11 Hz, under the bogie's modes), which decides the damper-1
+/// hypotheses (README, "Suspension health").
+const DEFAULT_MIN_WAVELENGTH_M: f64 = 0.05;
 const DEFAULT_MAX_WAVELENGTH_M: f64 = 120.0;
 /// Longest wavelength a random profile may contain, m.
 pub const MAX_WAVELENGTH_LIMIT_M: f64 = 1000.0;
