@@ -860,8 +860,9 @@ impl Filter {
     }
 
     /// Measurement update with `y` (when `Some`), then prediction to the next
-    /// step. Returns the innovation statistics of the update, or `None` when
-    /// there was no measurement (prediction only).
+    /// step with the rear rails `known` (now) moving at `known_rate` (their
+    /// secants over the step). Returns the innovation statistics of the
+    /// update, or `None` when there was no measurement (prediction only).
     pub fn step(
         &mut self,
         design: &FilterDesign,

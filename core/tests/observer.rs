@@ -153,18 +153,24 @@ fn observer_recovers_a_sinusoidal_rail_from_its_own_model() {
     }
 }
 
+/// The AALRT monitor's design at 1 kHz, design speed point `p` (its index,
+/// speed in m/s) and the observer step, s.
+fn design_at_speed_point(p: usize) -> (railmon_core::monitor::MonitorDesign, usize, f64, f64) {
+    let cfg = railmon_core::monitor::MonitorConfig::new(AALRT.params, 1000.0);
+    let d = railmon_core::monitor::MonitorDesign::new(&cfg).unwrap();
+    let v = f64::from(railmon_core::observer::SPEED_GRID_M_S[p]);
+    let dt = 1.0 / d.observer_rate_hz;
+    (d, p, v, dt)
+}
+
 #[test]
 fn runtime_filter_matches_the_reference_kalman_filter() {
     use railmon_core::kalman::KalmanDesign;
     use railmon_core::observer::*;
-    let cfg = railmon_core::monitor::MonitorConfig::new(AALRT.params, 1000.0);
-    let d = railmon_core::monitor::MonitorDesign::new(&cfg).unwrap();
+    let (d, p, v, dt) = design_at_speed_point(3);
     let oc = d.config.observer;
     let fd = &d.bank[0];
     let vb = &fd.vehicle;
-    let p = 3;
-    let v = SPEED_GRID_M_S[p] as f64;
-    let dt = 1.0 / d.observer_rate_hz;
     let sp = &fd.speeds[p];
     // Assemble the augmented model again from the runtime blocks.
     let mut a = [[0.0f64; STATES]; STATES];
@@ -583,14 +589,10 @@ fn divergence_needs_persistent_misfit_not_isolated_impacts() {
 #[test]
 fn observer_step_and_block_mean_match_a_fine_integration() {
     use railmon_core::observer::*;
-    let cfg = railmon_core::monitor::MonitorConfig::new(AALRT.params, 1000.0);
-    let d = railmon_core::monitor::MonitorDesign::new(&cfg).unwrap();
+    let (d, _, v, dt) = design_at_speed_point(3);
     let oc = d.config.observer;
     let fd = &d.bank[0];
     let vb = &fd.vehicle;
-    let p = 3;
-    let v = f64::from(SPEED_GRID_M_S[p]);
-    let dt = 1.0 / d.observer_rate_hz;
     let m = railmon_core::model::vertical6(&AALRT.params).unwrap();
     let ss = railmon_core::statespace::state_space::<6, 4, 12, 8>(&m).unwrap();
     let (p1, p2, p3) = (oc.omega_r * v, oc.omega_c * v, oc.omega_s * v);
