@@ -295,9 +295,8 @@ pub struct FilterDesign {
     pub speeds: [SpeedPoint; SPEED_POINTS],
     pub gains: [[GainPoint; SPEED_POINTS]; LEVELS],
     /// Smallest `1 − ρ` over the design points, `ρ` the spectral radius of
-    /// `(I − K C) A` (kept as the margin: the slowest mode, the z bias
-    /// against the longest rail waves, sits within 1e-7 of 1, which `ρ`
-    /// in `f32` would round to 1).
+    /// `(I − K C) A`, kept as the margin: for the AALRT bank it is 2.1e-8,
+    /// which `ρ` in `f32` would round to 1.
     pub stability_margin: f32,
 }
 
@@ -557,14 +556,11 @@ fn driven_noise(
     jerk_intensity: f64,
     dt: f64,
 ) -> Result<Mat<DRIVEN, DRIVEN>, DesignError> {
+    // The step block's leading corner: the rear inputs carry no noise.
+    let step = step_generator(&model.a, &model.b, shaping);
     let mut g = zeros::<DRIVEN, DRIVEN>();
-    for i in 0..VEHICLE {
-        g[i][..VEHICLE].copy_from_slice(&model.a[i]);
-        g[i][S0] = model.b[i][0];
-        g[i][S0 + 1] = model.b[i][WHEELS];
-    }
-    for r in 0..TRACK_ORDER {
-        g[S0 + r][S0..S0 + TRACK_ORDER].copy_from_slice(&shaping[r]);
+    for (row, full) in g.iter_mut().zip(&step) {
+        row.copy_from_slice(&full[..DRIVEN]);
     }
     const N2: usize = 2 * DRIVEN;
     let mut m = zeros::<N2, N2>();

@@ -267,7 +267,11 @@ impl SuspensionHealth {
     /// a level hypothesis's best over levels against the healthy best, any
     /// other's against the healthy model at the same, followed, levels.
     pub fn margins(&self) -> [f32; HYPOTHESES] {
-        let (_, healthy_best) = self.best_level(0);
+        self.margins_over(self.best_level(0).1)
+    }
+
+    /// [`Self::margins`] given the healthy model's best log-likelihood.
+    fn margins_over(&self, healthy_best: f32) -> [f32; HYPOTHESES] {
         let mut m = [0.0; HYPOTHESES];
         for (h, out) in m.iter_mut().enumerate().skip(1) {
             *out = match LEVEL_HYPOTHESES.iter().position(|&g| g == h) {
@@ -285,10 +289,15 @@ impl SuspensionHealth {
 
     /// The current best explanation, if it is a fault.
     pub fn assess(&self) -> Option<Finding> {
+        self.assess_over(self.best_level(0).1)
+    }
+
+    /// [`Self::assess`] given the healthy model's best log-likelihood.
+    fn assess_over(&self, healthy_best: f32) -> Option<Finding> {
         if self.usable_m < self.config.warmup_m {
             return None;
         }
-        let m = self.margins();
+        let m = self.margins_over(healthy_best);
         let (best, margin) =
             m.iter()
                 .enumerate()
@@ -384,7 +393,7 @@ impl SuspensionHealth {
         if best != self.level && value > self.at_level(0, self.level) + LEVEL_HYSTERESIS {
             self.level = best;
         }
-        let finding = self.assess()?;
+        let finding = self.assess_over(value)?;
         let new = match self.reported {
             None => true,
             Some(r) => {
