@@ -32,7 +32,9 @@
 //! * **Gaps** (`dt > max_gap_s`): distance still advances by the trapezoid
 //!   estimate, but the grid marks inside the gap are skipped (not invented by
 //!   interpolation across the gap), counted in [`TrackCounters::gaps`], and
-//!   the band-pass is re-primed at the first sample after the gap.
+//!   the band-pass is re-primed at the first sample after the gap. A caller
+//!   whose input restarts (a level jump) marks the step as a gap with
+//!   [`TrackQuality::break_stretch`].
 //! * **Cost bound**: at most [`MAX_SAMPLES_PER_PUSH`] distance samples are
 //!   produced per time sample (enough for 32 m/s at 0.25 s with the default
 //!   0.25 m step: `ceil(v_max · dt / step)`). Marks beyond are skipped,
@@ -267,7 +269,8 @@ pub struct TrackOutput {
 pub struct TrackCounters {
     /// Time samples skipped (non-finite, non-increasing time, bad speed).
     pub rejected: u32,
-    /// Gaps (`dt > max_gap_s`).
+    /// Gaps (`dt > max_gap_s`, or a break the caller marked with
+    /// [`TrackQuality::break_stretch`]).
     pub gaps: u32,
     /// Grid marks skipped inside gaps.
     pub gap_samples: u32,
@@ -504,6 +507,8 @@ pub struct TrackQuality {
     prev: Option<(f64, f32, f64, f32)>,
     next_mark: u64,
     prime_pending: bool,
+    /// The caller marked a break: the next step is a gap.
+    break_pending: bool,
     last_d1: Option<f32>,
     counters: TrackCounters,
     events: Deque<TrackEvent, EVENT_QUEUE_CAPACITY>,
@@ -539,6 +544,7 @@ impl TrackQuality {
             prev: None,
             next_mark: 0,
             prime_pending: true,
+            break_pending: false,
             last_d1: None,
             counters: TrackCounters::default(),
             events: Deque::new(),
@@ -623,9 +629,17 @@ impl TrackQuality {
         self.prev = None;
         self.next_mark = 0;
         self.prime_pending = true;
+        self.break_pending = false;
         self.last_d1 = None;
         self.counters = TrackCounters::default();
         self.events.clear();
+    }
+
+    /// The input breaks here (its source restarted, so its level jumps):
+    /// the step to the next sample is handled as a gap, with no
+    /// interpolation across it and the band-pass primed again after it.
+    pub fn break_stretch(&mut self) {
+        self.break_pending = true;
     }
 
     /// Feeds one time sample; events go to the queue.
@@ -664,14 +678,21 @@ impl TrackQuality {
         }
         let s1 = s0 + 0.5 * (f64::from(v0) + f64::from(v)) * dt;
         self.prev = Some((time_s, v, s1, irregularity_m));
+        // A marked break takes effect at this step: the new stretch starts
+        // at this sample.
+        let broken = core::mem::take(&mut self.break_pending);
         let step = self.config.step_m;
         // Last grid mark at or before s1 (saturating conversion).
         let last = libm::floor(s1 / step) as u64;
         if last < self.next_mark {
+            if broken {
+                self.counters.gaps = self.counters.gaps.saturating_add(1);
+                self.prime_pending = true;
+            }
             return out; // standstill or no mark crossed
         }
         let marks = (last - self.next_mark).saturating_add(1);
-        if dt > self.config.max_gap_s {
+        if dt > self.config.max_gap_s || broken {
             self.counters.gaps = self.counters.gaps.saturating_add(1);
             self.counters.gap_samples = self.counters.gap_samples.saturating_add(sat32(marks));
             self.next_mark = last.saturating_add(1);

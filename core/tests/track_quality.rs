@@ -383,6 +383,43 @@ fn gaps_and_overflow_are_counted() {
     assert!(t.last_d1_m().unwrap().is_finite());
 }
 
+/// A level jump of 10 mm (a restarted estimator) with the step marked as a
+/// break: no mark interpolated across it and the band-pass primed at the
+/// new level, so the D1 output stays at 0 (a constant has no D1); the same
+/// jump unmarked passes the high-pass as a step and rings (peak 7.3 mm:
+/// over half the jump).
+#[test]
+fn a_marked_break_primes_the_band_pass_at_the_new_level() {
+    for marked in [true, false] {
+        let mut t = tq();
+        let (v, fs) = (10.0f64, 250.0f64);
+        let mut d1 = Vec::new();
+        for i in 0..=2500u32 {
+            let time = f64::from(i) / fs;
+            if i == 1250 && marked {
+                t.break_stretch();
+            }
+            let level = if i >= 1250 { 0.01 } else { 0.0 };
+            t.push_with(time, v as f32, level, |d| d1.push((d.grid_m, d.d1_m)));
+        }
+        let after: Vec<f32> = d1.iter().filter(|d| d.0 >= 50.0).map(|d| d.1).collect();
+        let peak = after.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        eprintln!(
+            "marked {marked}: peak D1 after the jump {peak:e} m, gaps {}",
+            t.counters().gaps
+        );
+        if marked {
+            assert!(peak < 1e-6, "{peak}");
+            assert_eq!(t.counters().gaps, 1);
+            // The one step's 0.04 m holds no mark; the next mark is 50.0.
+            assert!(d1.iter().any(|d| (d.0 - 50.0).abs() < 1e-9));
+        } else {
+            assert!(peak > 0.005, "{peak}");
+            assert_eq!(t.counters().gaps, 0);
+        }
+    }
+}
+
 #[test]
 fn config_is_validated() {
     use railmon_core::track::TrackConfigError as E;
