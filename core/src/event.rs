@@ -330,6 +330,10 @@ pub enum ResetReason {
     SensorFault,
     /// The vehicle stopped or the speed left the model's range.
     SpeedRange,
+    /// The observers ran on prediction alone for longer than
+    /// `monitor::BLIND_RESTART_S` and start again from the prior, keeping
+    /// their bias.
+    Blind,
 }
 
 impl ResetReason {
@@ -340,6 +344,7 @@ impl ResetReason {
             ResetReason::Diverged => "diverged",
             ResetReason::SensorFault => "sensor_fault",
             ResetReason::SpeedRange => "speed_range",
+            ResetReason::Blind => "blind",
         }
     }
 }

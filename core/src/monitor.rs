@@ -30,8 +30,8 @@ use crate::comfort::{ComfortError, Weighting, WeightingDesign, WeightingFilter};
 use crate::event::{Event, EventKind, FloorPoint, ResetReason, SensorFaultKind};
 use crate::model::{self, ModelError};
 use crate::observer::{
-    self, DesignError, Filter, FilterDesign, FloorRows, ObserverConfig, RearInputs, Update,
-    FLOOR_POINTS, KNOWN, MEASUREMENTS, STATES, W1, W1_RATE,
+    self, DesignError, Filter, FilterDesign, FloorRows, ObserverConfig, RearInputs, Update, BIAS_X,
+    BIAS_Z, FLOOR_POINTS, KNOWN, MEASUREMENTS, STATES, W1, W1_RATE,
 };
 use crate::params::{Param, ParamError, VehicleParams};
 use crate::sample::Sample;
@@ -64,6 +64,27 @@ pub const NIS_CLIP: f32 = 2.0 * DIVERGED_NIS;
 /// After a reset or a sensor fault, estimates are held back from the
 /// comfort and suspension analyses for this long, s.
 pub const RESETTLE_S: f64 = 3.0;
+
+/// A blind stretch (observer steps with no usable measurement) longer than
+/// this ends in a restart from the prior mean that keeps the learnt bias
+/// and the suspension evidence, s. Five observer steps: a dropped block or
+/// two is bridged by prediction.
+///
+/// Why not predict through: the rail estimate's *level* drifts far from the
+/// truth while measured (−1.9 m after 1 km of FRA 5 at 70 km/h, ideal
+/// sensor; −27 mm with the bias states started at the true zero instead of
+/// the 2 s mean, which takes the mean grade for an x bias), because the
+/// rear wheelsets' rails are the filter's own delayed estimates, so a level
+/// or slope error of wheelset 1 is one of all four and no measurement sees
+/// it. Outside the D1 band that does no harm; but in a prediction the
+/// prior pulls the level back unopposed, at up to 20 mm/m, and a blind
+/// stretch of only 0.1 s (a non-finite sample and the check's 0.1 s to
+/// clear) kept the D1 error over issue 5's tolerance for 5.8 s at 70 km/h
+/// on FRA 5; the restart is within it in 0.9 s. Measured over short faults
+/// (nan 4 ms / 50 ms / 0.3 s, missing 10 / 50 / 200 ms, FRA 4, 5, German
+/// low, 20 / 40 / 70 km/h): worst 4.13 s (bridged 6.07 s, 3 over 5 s;
+/// with 0.25 s here, 5.99 s, 2 over).
+pub const BLIND_RESTART_S: f64 = 0.02;
 
 /// Measurements averaged to start the bias estimates after a (re)start, s.
 pub const BIAS_WARMUP_S: f64 = 2.0;
@@ -259,6 +280,10 @@ pub struct Estimate {
     pub innovation: Option<Update>,
     /// The estimate is past its settling time.
     pub settled: bool,
+    /// The first estimate since the observers (re)started from the prior:
+    /// the rail estimate's level jumps here, so a filter of it starts again
+    /// (the monitor's own track analysis does).
+    pub fresh: bool,
 }
 
 /// Robustness counters (saturating).
@@ -370,6 +395,10 @@ pub struct Monitor<'d> {
     last_speed: Option<(f64, f32)>,
     /// The sensor checks had a bias step raised at the last sample.
     bias_step: bool,
+    /// Observer steps in a row without a usable measurement.
+    blind_steps: u32,
+    /// No estimate yet since the last (re)start.
+    fresh: bool,
 }
 
 impl<'d> Monitor<'d> {
@@ -421,6 +450,8 @@ impl<'d> Monitor<'d> {
             counters: Counters::default(),
             last_speed: None,
             bias_step: false,
+            blind_steps: 0,
+            fresh: true,
         };
         m.emit(
             0.0,
@@ -448,6 +479,12 @@ impl<'d> Monitor<'d> {
 
     pub fn counters(&self) -> Counters {
         self.counters
+    }
+
+    /// The track analysis' own counters: its gaps are the blind stretches
+    /// longer than `TrackConfig::max_gap_s`, which it was not fed.
+    pub fn track_counters(&self) -> track::TrackCounters {
+        self.track.counters()
     }
 
     /// Distance run since the first sample, m.
@@ -629,6 +666,13 @@ impl<'d> Monitor<'d> {
     }
 
     fn reset(&mut self, t: f64, reason: ResetReason) {
+        self.restart(t, reason, None);
+    }
+
+    /// Every observer back to the prior mean; the bias states at `bias`
+    /// (`[z, x]`, m/s²) with the suspension evidence kept, or the bias learnt
+    /// again over [`BIAS_WARMUP_S`] and the evidence forgotten when `None`.
+    fn restart(&mut self, t: f64, reason: ResetReason, bias: Option<[f32; MEASUREMENTS]>) {
         self.pending = None;
         for f in self
             .filters
@@ -636,6 +680,9 @@ impl<'d> Monitor<'d> {
             .chain(self.level_filters.iter_mut().flatten())
         {
             f.reset();
+            if let Some(b) = &bias {
+                f.start_bias(b);
+            }
         }
         self.rear.clear();
         for r in self
@@ -645,9 +692,17 @@ impl<'d> Monitor<'d> {
         {
             r.clear();
         }
-        self.suspension.restart();
+        if bias.is_none() {
+            // A blind stretch's restart keeps the evidence gathered before
+            // it (new evidence waits RESETTLE_S); after a reset, the data
+            // before it may have been bad already.
+            self.suspension.restart();
+        }
         self.nis_mean = 2.0;
-        self.bias_unset = true;
+        self.blind_steps = 0;
+        self.fresh = true;
+        self.track.break_stretch();
+        self.bias_unset = bias.is_none();
         self.bias_sum = [0.0; MEASUREMENTS];
         self.bias_count = 0;
         self.block = Block::default();
@@ -678,6 +733,15 @@ impl<'d> Monitor<'d> {
         self.running = true;
         if y.is_none() {
             self.counters.predicted_only = self.counters.predicted_only.saturating_add(1);
+            self.blind_steps = self.blind_steps.saturating_add(1);
+        } else {
+            let limit = BLIND_RESTART_S * self.design.observer_rate_hz;
+            if !self.bias_unset && f64::from(self.blind_steps) > limit {
+                let x = self.filters[0].filtered();
+                let bias = [x[BIAS_Z], x[BIAS_X]];
+                self.restart(t, ResetReason::Blind, Some(bias));
+            }
+            self.blind_steps = 0;
         }
         if self.bias_unset {
             // A vehicle cannot accelerate vertically on average, nor stay
@@ -751,8 +815,17 @@ impl<'d> Monitor<'d> {
             floor_m_s2: floor,
             innovation: updates[0],
             settled,
+            fresh: core::mem::take(&mut self.fresh),
         };
-        self.track_step(t, s, speed, rail);
+        if updates[0].is_some() {
+            // Measured rails only: a prediction through a blind stretch
+            // extrapolates the rail's slope (a 1 s stuck sensor at 70 km/h on
+            // FRA 5 gave 37 mm D1 r.m.s. against a true 3.7 mm, and alerts for
+            // track nobody saw). The analysis interpolates over short blind
+            // stretches and re-primes its band-pass after long ones
+            // (`TrackConfig::max_gap_s`).
+            self.track_step(t, s, speed, rail);
+        }
         self.comfort_step(t, s, &floor, settled);
         self.pending = Some(PendingLevels {
             t,

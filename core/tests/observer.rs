@@ -529,6 +529,86 @@ fn a_bias_step_restarts_the_observers_once_and_they_run_again_after_it() {
     );
 }
 
+/// A blind stretch longer than `BLIND_RESTART_S` (non-finite samples, and
+/// the 0.1 s the check takes to clear) ends in one `blind` restart at the
+/// first measured step, which keeps the learnt bias (no new warm-up:
+/// estimates go on at once) and breaks the track analysis' stretch (a gap
+/// to it even when shorter than its 0.5 s); 8 missing samples (two blocks)
+/// are bridged by prediction alone.
+#[test]
+fn a_long_blind_stretch_restarts_the_observers_keeping_their_bias() {
+    use railmon_core::event::{EventKind, ResetReason};
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign, BLIND_RESTART_S};
+    use railmon_core::observer::BIAS_Z;
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let design = MonitorDesign::new(&cfg).unwrap();
+    // A z offset of 0.3 m/s² for the bias states to learn.
+    let offset = 0.3f32;
+    const { assert!(0.008 < BLIND_RESTART_S && BLIND_RESTART_S < 0.05 + 0.1) };
+    // (blind stretch, s; non-finite (else missing); blind restarts expected)
+    for (blind_s, not_finite, expect) in [(0.008, false, 0), (0.05, true, 1), (1.0, true, 1)] {
+        let mut samples = quiet_samples(14.0, |t, s| {
+            s.accel_m_s2[2] += offset;
+            if not_finite && (10.0..10.0 + blind_s).contains(&t) {
+                s.accel_m_s2 = [f32::NAN; 3];
+            }
+        });
+        if !not_finite {
+            samples.retain(|s| !(10.0..10.0 + blind_s - 1e-9).contains(&s.time_s));
+        }
+        // The check clears 0.1 s after the last non-finite sample.
+        let end_s = 10.0 + blind_s + if not_finite { 0.1 } else { 0.0 };
+        let mut mon = Monitor::new(&design).unwrap();
+        let mut blind_resets = Vec::new();
+        let mut bias_before = f32::NAN;
+        let mut estimates_after = 0;
+        for s in &samples {
+            if s.time_s < 10.0 {
+                bias_before = mon.state()[BIAS_Z];
+            }
+            let out = mon.push(s);
+            if out.estimated && s.time_s > end_s + 0.1 {
+                estimates_after += 1;
+            }
+            while let Some(e) = mon.pop_event() {
+                if e.kind
+                    == (EventKind::FilterReset {
+                        reason: ResetReason::Blind,
+                    })
+                {
+                    blind_resets.push(e.time_s);
+                }
+            }
+        }
+        eprintln!(
+            "blind {blind_s} s: blind restarts at {blind_resets:?}, bias {bias_before} -> {}",
+            mon.state()[BIAS_Z]
+        );
+        assert_eq!(blind_resets.len(), expect, "{blind_resets:?}");
+        assert_eq!(mon.counters().resets, expect as u32);
+        // The track analysis is fed measured steps only, and a restart is a
+        // break in its stretch.
+        assert_eq!(mon.track_counters().gaps, expect as u32);
+        // Every observer step after the stretch (250 Hz) gave an estimate.
+        let steps = ((14.0 - end_s - 0.1) * 250.0) as i32;
+        assert!(
+            (estimates_after - steps).abs() <= 2,
+            "{estimates_after} of {steps}"
+        );
+        assert!(
+            (bias_before - offset).abs() < 0.02,
+            "bias learnt {bias_before}"
+        );
+        assert!((mon.state()[BIAS_Z] - offset).abs() < 0.02);
+        if let Some(&t) = blind_resets.first() {
+            assert!(
+                (t - end_s).abs() < 0.01,
+                "restart at {t}, stretch ends {end_s}"
+            );
+        }
+    }
+}
+
 /// The divergence test: every observer step far off the model (a 40 Hz,
 /// 5 m/s² forward vibration no vehicle state explains) resets the filter
 /// once each step's clipped NIS (400) has pushed the 1 s mean past 200:

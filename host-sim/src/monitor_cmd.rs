@@ -72,7 +72,7 @@ pub struct MonitorArgs {
     /// spline, or straight lines (a slope step at every point).
     #[arg(long, value_enum, default_value_t = RailInterpolation::Spline)]
     pub rail: RailInterpolation,
-    /// Write estimated_profile.csv, events.jsonl, comfort.csv, summary.json
+    /// Write estimated_profile.csv, track_d1.csv, events.jsonl, comfort.csv, summary.json
     /// and plots here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -386,6 +386,18 @@ fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
         }
         Ok(())
     })?;
+    write_file(&dir.join("track_d1.csv"), |w| {
+        writeln!(
+            w,
+            "# D1 (3-25 m) longitudinal level of the estimate and of the truth under wheelset 1, \
+             both through the monitor's causal filter; distance on the track file's axis"
+        )?;
+        writeln!(w, "time_s,distance_m,estimated_d1_m,true_d1_m")?;
+        for &(t, x, e, tr) in &out.summary.track_d1.series {
+            writeln!(w, "{t},{},{e:e},{tr:e}", run.start_m + x)?;
+        }
+        Ok(())
+    })?;
     let text =
         serde_json::to_string_pretty(&out.summary).map_err(|e| Failure::Other(e.to_string()))?;
     write_file(&dir.join("summary.json"), |w| writeln!(w, "{text}"))?;
@@ -395,9 +407,9 @@ fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
 fn write_plots(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
     let plot_err = |e: crate::plot::PlotError| Failure::Other(e.to_string());
     let s = &out.summary.track_d1.series;
-    let x: Vec<f64> = s.iter().map(|p| p.0).collect();
-    let est: Vec<f64> = s.iter().map(|p| p.1 * 1e3).collect();
-    let tru: Vec<f64> = s.iter().map(|p| p.2 * 1e3).collect();
+    let x: Vec<f64> = s.iter().map(|p| p.1).collect();
+    let est: Vec<f64> = s.iter().map(|p| p.2 * 1e3).collect();
+    let tru: Vec<f64> = s.iter().map(|p| p.3 * 1e3).collect();
     let d1 = Chart::new(
         "Track D1 (3-25 m): estimate and truth",
         "Distance (m)",
@@ -491,7 +503,7 @@ pub fn run_cmd(args: &MonitorArgs) -> Result<(), Failure> {
     }
     let wrote = args.out.as_ref().map(|dir| {
         format!(
-            "Wrote {}/estimated_profile.csv, events.jsonl, comfort.csv, summary.json, monitor.png",
+            "Wrote {}/estimated_profile.csv, track_d1.csv, events.jsonl, comfort.csv, summary.json, monitor.png",
             dir.display()
         )
     });

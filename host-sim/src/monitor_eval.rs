@@ -50,9 +50,10 @@ pub struct TrackScore {
     /// Largest |peak error| over complete 100 m sections, m.
     pub section_peak_error_max_m: Option<f64>,
     pub sections_100m: usize,
-    /// Grid position, estimated D1 and true D1, for plots.
+    /// Time, grid position, estimated D1 and true D1 (s, m, m, m), for
+    /// plots and `track_d1.csv`.
     #[serde(skip)]
-    pub series: Vec<(f64, f64, f64)>,
+    pub series: Vec<(f64, f64, f64, f64)>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -180,7 +181,18 @@ fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f
     let mut peaks = Vec::new();
     let mut e_buf = Vec::new();
     let mut t_buf = Vec::new();
+    // As the monitor's own analysis: measured steps only, and a new stretch
+    // at each restart, so both analyses bridge or re-prime where it does.
+    let mut broken = false;
     for p in points {
+        broken |= p.fresh;
+        if !p.measured {
+            continue;
+        }
+        if core::mem::take(&mut broken) {
+            est.break_stretch();
+            tru.break_stretch();
+        }
         e_buf.clear();
         t_buf.clear();
         est.push_with(p.time_s, p.speed_m_s, p.rail_est_m, |d| e_buf.push(*d));
@@ -267,7 +279,10 @@ pub fn track_score(d1: &D1Comparison, faults: &[InjectedFault]) -> TrackScore {
         estimated_rms_m: rms(est.iter().copied()),
         section_peak_error_max_m: section_errors.iter().copied().reduce(f64::max),
         sections_100m: section_errors.len(),
-        series: pairs.iter().map(|p| (p.grid_m, p.est, p.truth)).collect(),
+        series: pairs
+            .iter()
+            .map(|p| (p.time_s, p.grid_m, p.est, p.truth))
+            .collect(),
     }
 }
 
