@@ -14,7 +14,9 @@ at 30 s. Per run, from summary.json (host-sim/src/monitor_eval.rs):
   r.m.s. over a centred 1 s window, stays within 25 % of the truth's D1
   r.m.s. (issue 5's D1 tolerance) for 25 s, with no pause in the estimates
   over 0.2 s (`recovered_after_s`).
-Then the healthy runs (--mismatch 10, LENGTH m each): every `sensor_fault`
+Then short faults (nan for 4 ms, 50 ms, 0.3 s; missing for 10, 50, 200 ms;
+--mismatch 10, every track and speed), scored the same way. Then the healthy
+runs (--mismatch 10, LENGTH m each): every `sensor_fault`
 onset after the first second is a false alarm (the plant starts from rest on
 a rail that is not at rest, which clips the sensor for about 40 ms at t = 0:
 a real saturation, reported at 0.001 s and not counted).
@@ -32,6 +34,8 @@ SPEEDS = [20, 40, 70]
 KINDS = ["stuck", "saturation", "missing", "nan", "bus", "bias", "speed"]
 DETECT_S, RECOVER_S = 1.0, 5.0
 FAULT_AT_S = 30.0
+# Short faults: kind and durations, s.
+SHORT = [("nan", [0.004, 0.05, 0.3]), ("missing", [0.01, 0.05, 0.2])]
 
 
 def binary():
@@ -121,6 +125,35 @@ def main():
             rec = [f["recovered_after_s"] for c, f, _ in results if c[0] == kind and c[2] == v]
             cells.append(fmt(None if any(x is None for x in rec) else max(rec)))
         print(f"| {kind} | " + " | ".join(cells) + " |")
+    sys.stdout.flush()
+
+    # Short faults: a blind stretch of a tenth of a second is the hard case
+    # for the observer (see BLIND_RESTART_S in core/src/monitor.rs).
+    print("\n### Short faults (--mismatch 10, seed 1; max over the five tracks)\n")
+    print("| kind | duration | " + " | ".join(f"{v} km/h" for v in SPEEDS) + " | runs failing |")
+    print("|---|---|" + "---|" * len(SPEEDS) + "---|")
+    short = [(k, d, t, v) for k, ds in SHORT for d in ds for t in TRACKS for v in SPEEDS]
+
+    def brief(c):
+        kind, d, track, speed = c
+        length = speed / 3.6 * (FAULT_AT_S + d + 30.0) + 50.0
+        r = run(track, speed, 1, 10, length, [f"{kind}@{FAULT_AT_S}+{d}"])
+        return c, r["sensor_fault_scores"][0]
+
+    with ThreadPoolExecutor(a.jobs) as ex:
+        short_results = list(ex.map(brief, short))
+    for kind, ds in SHORT:
+        for d in ds:
+            rs = [(c, f) for c, f in short_results if c[0] == kind and c[1] == d]
+            cells, over = [], 0
+            for v in SPEEDS:
+                rec = [f["recovered_after_s"] for c, f in rs if c[3] == v]
+                cells.append(fmt(None if any(x is None for x in rec) else max(rec)))
+            over = sum(1 for _, f in rs
+                       if f["recovered_after_s"] is None or f["recovered_after_s"] > RECOVER_S
+                       or f["detected_after_s"] is None or f["detected_after_s"] > DETECT_S)
+            worst_all &= over == 0
+            print(f"| {kind} | {d * 1000:.0f} ms | " + " | ".join(cells) + f" | {over} |")
     sys.stdout.flush()
 
     print(f"\n### Healthy runs (--mismatch 10, {a.length:.0f} m each, seed 7): "
