@@ -24,7 +24,7 @@ railmon track generate dip depth=0.005 length=2 at=50 --length 100 --out d.csv\n
 railmon track generate fra 5 --seed 7 --length 2000 --out f.csv\n  \
 railmon track generate german low --out g.csv\n\n\
 KIND:PARAMS in the --synthetic syntax (fra:5, sine:wavelength=12) is accepted too. \
-Random profiles use the one-sided PSD in m^2/(rad/m) over rad/m, wavelengths 1-120 m \
+Random profiles use the one-sided PSD in m^2/(rad/m) over rad/m, wavelengths 0.05-120 m \
 by default (min_wavelength=, max_wavelength=).")]
     Generate(GenerateArgs),
     /// Check a track file and summarise it.
