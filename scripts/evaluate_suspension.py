@@ -6,7 +6,8 @@ steady-state evidence rate per hypothesis (`suspension_margins` of
 summary.json: mean margin over healthy after three forgetting windows,
 divided by the window: nats per metre; the margin grows to about rate x
 1000 m, the window).
-Then healthy runs with --mismatch 10 (false alarms).
+Then healthy runs with --mismatch 10 (false alarms), and each hypothesis's
+largest margin over the healthy model on them (what a threshold must clear).
 
 Usage: python3 scripts/evaluate_suspension.py   (needs a release build;
 binary: $RAILMON, else $CARGO_TARGET_DIR/release/railmon, else target/release/railmon)."""
@@ -49,17 +50,28 @@ def main():
         sys.stdout.flush()
     print()
     false, km = [], 0.0
+    peaks = {}
     for track in ["fra:4", "fra:5", "fra:6", "german:low", "german:high"]:
         for speed in [20, 40, 70]:
             for seed, length in [(7, 10000), (1, 2000), (2, 2000)]:
                 r = run(track, speed, seed, 10, length)
                 km += length / 1000
+                for p in r["suspension_peaks"]:
+                    name = f'{p["element"]}@{p["fraction"]:.2f}'
+                    if p["peak_margin"] is not None and p["peak_margin"] > peaks.get(name, (-1e9,))[0]:
+                        peaks[name] = (p["peak_margin"], f"{track} {speed} km/h seed {seed}")
                 if r["suspension_fault"]:
                     f = r["suspension_fault"]
                     false.append(f"{track} {speed} km/h seed {seed}: {f['element']} at {f['distance_m']:.0f} m")
     print(f"healthy, --mismatch 10: {len(false)} runs with a suspension event in {km:.0f} km")
     for f in false:
         print(f"- {f}")
+    # What a threshold has to clear: each hypothesis's largest margin over
+    # the healthy model on these healthy runs (summary.json suspension_peaks).
+    print("\n| hypothesis | largest margin on a healthy run, nats | run |")
+    print("|---|---|---|")
+    for name, (m, where) in peaks.items():
+        print(f"| {name} | {m:.0f} | {where} |")
 
 
 if __name__ == "__main__":

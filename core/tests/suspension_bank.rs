@@ -198,3 +198,43 @@ fn bank_ranks_the_true_hypothesis_first_on_a_rail_with_the_priors_spectrum() {
 fn bank_ranks_the_true_hypothesis_first_on_a_rail_without_short_waves() {
     check_ranking(&rail_waves(2.0 * std::f64::consts::PI));
 }
+
+/// Every other broken element of bogie 1 on the prior's rail: the bank names
+/// it first on its own model. Its gain is the most any detector gets from
+/// this sensor at 40 km/h (the true model's innovations are the data's own):
+/// measured +22.1 nats/m for spring 2, +1.30 damper 2, +1.21 spring 1,
+/// +0.47 secondary damper and +0.05 secondary spring (damper 1: +13.3,
+/// above), so damper 2 and the secondary elements give 25 to 650 nats over
+/// 500 m, far below what parameter mismatch alone gives a healthy vehicle.
+#[test]
+fn bank_names_every_broken_element_first_on_its_own_model() {
+    use ElementKind::{Primary, Secondary};
+    use ElementPart::{Damper, Spring};
+    let waves = rail_waves(300.0);
+    let elements = [
+        ElementId::new(Primary, Spring, 1),
+        ElementId::new(Primary, Spring, 2),
+        ElementId::new(Primary, Damper, 2),
+        ElementId::new(Secondary, Spring, 1),
+        ElementId::new(Secondary, Damper, 1),
+    ];
+    let gains: Vec<[f64; HYPOTHESES]> = std::thread::scope(|scope| {
+        let runs: Vec<_> = elements
+            .iter()
+            .map(|&e| {
+                let waves = &waves;
+                scope.spawn(move || evidence(Some((e, 0.05)), waves))
+            })
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    for (e, g) in elements.iter().zip(&gains) {
+        eprintln!("{e} broken: {g:.2?}");
+        let best = (1..HYPOTHESES)
+            .max_by(|&a, &b| g[a].total_cmp(&g[b]))
+            .unwrap();
+        let (named, _) = suspension::hypothesis(best).unwrap();
+        assert_eq!(named, *e, "best hypothesis {best}: {g:?}");
+        assert!(g[best] > 0.0, "{e}: its own hypothesis gains {}", g[best]);
+    }
+}

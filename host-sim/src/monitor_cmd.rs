@@ -114,6 +114,18 @@ pub struct MonitorSummary {
     /// log-likelihood margin over the healthy one in steady state (see
     /// `RunOutput::suspension_margins`); empty for runs under 3 windows.
     pub suspension_margins: Vec<HypothesisMargin>,
+    /// Each fault hypothesis's largest margin over the healthy one on a
+    /// settled estimate (`RunOutput::suspension_peaks`).
+    pub suspension_peaks: Vec<HypothesisPeak>,
+}
+
+/// The largest evidence one hypothesis reached against the healthy one.
+#[derive(Debug, Clone, Serialize)]
+pub struct HypothesisPeak {
+    pub element: String,
+    pub fraction: f32,
+    /// Largest `L_h − L_0`, nats; null when no estimate settled.
+    pub peak_margin: Option<f32>,
 }
 
 /// One hypothesis's steady-state evidence against the healthy one.
@@ -247,8 +259,20 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
                 .collect()
         })
         .unwrap_or_default();
+    let suspension_peaks = (1..railmon_core::suspension::HYPOTHESES)
+        .filter_map(|h| {
+            let (id, fraction) = railmon_core::suspension::hypothesis(h)?;
+            let p = run.suspension_peaks[h];
+            Some(HypothesisPeak {
+                element: id.to_string(),
+                fraction,
+                peak_margin: p.is_finite().then_some(p),
+            })
+        })
+        .collect();
     let summary = MonitorSummary {
         suspension_margins,
+        suspension_peaks,
         vehicle: vehicle.name.clone(),
         track: source,
         speed_kmh: args.speed,

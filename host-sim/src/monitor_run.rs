@@ -199,6 +199,9 @@ pub struct RunOutput {
     /// state `≈ r_h · window` with `r_h` the evidence rate per metre), and
     /// the number of samples; `None` for a run too short.
     pub suspension_margins: Option<([f32; railmon_core::suspension::HYPOTHESES], usize)>,
+    /// The largest margin each hypothesis reached over the healthy one on a
+    /// settled estimate, nats (what a decision threshold is set against).
+    pub suspension_peaks: [f32; railmon_core::suspension::HYPOTHESES],
 }
 
 /// The scenario of a run.
@@ -295,6 +298,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     let mut margin_sum = [0.0f64; railmon_core::suspension::HYPOTHESES];
     let mut margin_n = 0usize;
     let mut next_margin_m = 3.0 * window_m;
+    let mut peaks = [f32::NEG_INFINITY; railmon_core::suspension::HYPOTHESES];
     let progress_every = (steps / 100).max(1);
     for k in 0..=steps {
         let t = k as f64 * period;
@@ -351,6 +355,11 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
             let out = monitor.push(&sample);
             if out.estimated {
                 let e = monitor.estimate();
+                if e.settled {
+                    for (p, m) in peaks.iter_mut().zip(monitor.suspension_margins()) {
+                        *p = p.max(m);
+                    }
+                }
                 if e.settled && e.distance_m >= next_margin_m {
                     next_margin_m = e.distance_m + 10.0;
                     let l = monitor.suspension_margins();
@@ -408,5 +417,6 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         plant_dt_s: dt,
         suspension_margins: (margin_n > 0)
             .then(|| (margin_sum.map(|m| (m / margin_n as f64) as f32), margin_n)),
+        suspension_peaks: peaks,
     })
 }
