@@ -17,9 +17,9 @@ at 30 s. Per run, from summary.json (host-sim/src/monitor_eval.rs):
 Then short faults (nan for 4 ms, 50 ms, 0.3 s; missing for 10, 50, 200 ms;
 --mismatch 10, every track and speed), scored the same way. Then the healthy
 runs (--mismatch 10, LENGTH m each): every `sensor_fault`
-onset after the first second is a false alarm (the plant starts from rest on
-a rail that is not at rest, which clips the sensor for about 40 ms at t = 0:
-a real saturation, reported at 0.001 s and not counted).
+onset after the first second is a false alarm (the plant starts at rest on
+its rail, so nothing should clip at the start either; the first second is
+left out as a margin).
 
 Prints Markdown tables. Usage:
   python3 scripts/evaluate_sensor_faults.py [--seeds N] [--duration S] [--length M] [--range G]

@@ -154,7 +154,15 @@ pub struct ObserverConfig {
     /// the bogie frame feels that vertical6 does not model (wheelset and
     /// contact modes, the bogie's longitudinal motion). Default 0.01 m/s².
     pub model_error_m_s2: f64,
-    /// Bias random walk, m/s²/√s.
+    /// Bias random walk, m/s²/√s. Default 1e-4: against the measurement
+    /// noise and model-error floor (`√N` ≈ 9e-4 m/s²/√Hz) the bias states
+    /// then take up an offset in `τ ≈ √N / walk` ≈ 9 s. The warm-up mean is
+    /// off by the bogie's velocity change over it (14 mm/s² on z in a 2 s
+    /// warm-up, FRA 6 at 70 km/h); with 1e-5 (τ ≈ 90 s) the rail estimate's
+    /// level took that up instead, drifted 0.9 m, and the bank found a
+    /// broken damper 1 on 6 of 45 healthy runs. 2e-4 (τ ≈ 5 s, 28 m at
+    /// 20 km/h) began to eat D1's long waves: FRA 4's 100 m peak error at
+    /// 20 km/h rose from 0.96 to 1.02 mm.
     pub bias_walk: f64,
     /// Shaping spectrum numerator `A Ω_c²`, m²·(rad/m)³.
     pub track_level: f64,
@@ -190,7 +198,7 @@ impl ObserverConfig {
         noise_density: 25e-6 * G,
         noise_bandwidth_hz: 125.0,
         model_error_m_s2: 0.01,
-        bias_walk: 1e-5,
+        bias_walk: 1e-4,
         track_level: 0.25 * 0.2095e-4 * 0.8245 * 0.8245,
         omega_r: 0.0206,
         omega_c: 0.8246,

@@ -48,6 +48,13 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
     }
     assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
     assert_eq!(s.resets, 0);
+    // The plant starts at rest on its rail: nothing clips at t = 0 (from
+    // x = 0 it fell onto the rail and saturated the sensor at 0.001 s).
+    assert!(
+        s.sensor_fault_events.is_empty(),
+        "{:?}",
+        s.sensor_fault_events
+    );
 }
 
 /// One injected kind, alone, at 10 s for 1 s on FRA 5 at 40 km/h (ADXL355
