@@ -133,9 +133,13 @@ pub struct SuspensionConfig {
     /// Log-likelihood margin of the best faulted hypothesis over the
     /// healthy one that declares a fault.
     pub threshold: f32,
-    /// The same for the [`LEVEL_HYPOTHESES`] (primary damper 1): their
-    /// evidence also answers to the rail's short-wave content, which no
-    /// level fits on every section.
+    /// The same for the [`LEVEL_HYPOTHESES`] (primary damper 1). Default
+    /// 1500, as the others: over the 45 healthy runs of
+    /// `scripts/evaluate_suspension.py` (210 km, `--mismatch 10`) damper 1's
+    /// largest margin is 429 nats. It was 3000 while the rail estimate's
+    /// level drifted with the bias warm-up's error (`ObserverConfig::bias_walk`),
+    /// which gave damper 1 up to 9970 nats on healthy runs; at 1500 broken
+    /// damper 1 is named at 348 m instead of 817 m.
     pub level_threshold: f32,
     /// A fault needs an estimated fraction below this.
     pub fault_fraction: f32,
@@ -152,7 +156,7 @@ impl SuspensionConfig {
         window_m: 1000.0,
         warmup_m: 100.0,
         threshold: 1500.0,
-        level_threshold: 3000.0,
+        level_threshold: 1500.0,
         fault_fraction: 0.75,
         min_step_log_likelihood: -25.0,
         isolation: 1000.0,
