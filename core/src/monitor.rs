@@ -70,20 +70,20 @@ pub const RESETTLE_S: f64 = 3.0;
 /// and the suspension evidence, s. Five observer steps: a dropped block or
 /// two is bridged by prediction.
 ///
-/// Why not predict through: the rail estimate's *level* drifts far from the
-/// truth while measured (−1.9 m after 1 km of FRA 5 at 70 km/h, ideal
-/// sensor; −27 mm with the bias states started at the true zero instead of
-/// the 2 s mean, which takes the mean grade for an x bias), because the
-/// rear wheelsets' rails are the filter's own delayed estimates, so a level
-/// or slope error of wheelset 1 is one of all four and no measurement sees
-/// it. Outside the D1 band that does no harm; but in a prediction the
-/// prior pulls the level back unopposed, at up to 20 mm/m, and a blind
-/// stretch of only 0.1 s (a non-finite sample and the check's 0.1 s to
-/// clear) kept the D1 error over issue 5's tolerance for 5.8 s at 70 km/h
-/// on FRA 5; the restart is within it in 0.9 s. Measured over short faults
-/// (nan 4 ms / 50 ms / 0.3 s, missing 10 / 50 / 200 ms, FRA 4, 5, German
-/// low, 20 / 40 / 70 km/h): worst 4.13 s (bridged 6.07 s, 3 over 5 s;
-/// with 0.25 s here, 5.99 s, 2 over).
+/// Why not predict through: the rail estimate's *level* is unobserved,
+/// because the rear wheelsets' rails are the filter's own delayed
+/// estimates, so a level or slope error of wheelset 1 is one of all four
+/// and no measurement sees it. With the former bias walk (1e-5, see
+/// [`ObserverConfig::bias_walk`]) it drifted −1.9 m in 1 km of FRA 5 at
+/// 70 km/h (now within ±65 mm). Outside the D1 band that does no harm; but
+/// in a prediction the prior pulls the level back unopposed, at up to
+/// 20 mm/m, and a blind stretch of only 0.1 s (a non-finite sample and the
+/// check's 0.1 s to clear) kept the D1 error over issue 5's tolerance for
+/// 5.8 s at 70 km/h on FRA 5; the restart is within it in 0.9 s. Measured
+/// then over short faults (nan 4 ms / 50 ms / 0.3 s, missing 10 / 50 /
+/// 200 ms, FRA 4, 5, German low, 20 / 40 / 70 km/h): worst 4.13 s (bridged
+/// 6.07 s, 3 over 5 s; with 0.25 s here, 5.99 s, 2 over); with the bias
+/// walk now, 3.90 s (`scripts/evaluate_sensor_faults.py`).
 pub const BLIND_RESTART_S: f64 = 0.02;
 
 /// Measurements averaged to start the bias estimates after a (re)start, s.
