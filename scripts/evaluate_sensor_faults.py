@@ -145,7 +145,7 @@ def main():
     for kind, ds in SHORT:
         for d in ds:
             rs = [(c, f) for c, f in short_results if c[0] == kind and c[1] == d]
-            cells, over = [], 0
+            cells = []
             for v in SPEEDS:
                 rec = [f["recovered_after_s"] for c, f in rs if c[3] == v]
                 cells.append(fmt(None if any(x is None for x in rec) else max(rec)))

@@ -139,6 +139,16 @@ pub struct HypothesisMargin {
     pub rate_per_m: f32,
 }
 
+/// One row per fault hypothesis of the bank: `row(h, element, fraction)`.
+fn per_hypothesis<T>(row: impl Fn(usize, String, f32) -> T) -> Vec<T> {
+    (1..railmon_core::suspension::HYPOTHESES)
+        .filter_map(|h| {
+            let (id, fraction) = railmon_core::suspension::hypothesis(h)?;
+            Some(row(h, id.to_string(), fraction))
+        })
+        .collect()
+}
+
 /// Everything one `railmon monitor` run produced.
 pub struct MonitorOutput {
     pub summary: MonitorSummary,
@@ -246,30 +256,22 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
     let suspension_margins = run
         .suspension_margins
         .map(|(m, _)| {
-            (1..railmon_core::suspension::HYPOTHESES)
-                .filter_map(|h| {
-                    let (id, fraction) = railmon_core::suspension::hypothesis(h)?;
-                    Some(HypothesisMargin {
-                        element: id.to_string(),
-                        fraction,
-                        margin: m[h],
-                        rate_per_m: m[h] / window_m,
-                    })
-                })
-                .collect()
-        })
-        .unwrap_or_default();
-    let suspension_peaks = (1..railmon_core::suspension::HYPOTHESES)
-        .filter_map(|h| {
-            let (id, fraction) = railmon_core::suspension::hypothesis(h)?;
-            let p = run.suspension_peaks[h];
-            Some(HypothesisPeak {
-                element: id.to_string(),
+            per_hypothesis(|h, element, fraction| HypothesisMargin {
+                element,
                 fraction,
-                peak_margin: p.is_finite().then_some(p),
+                margin: m[h],
+                rate_per_m: m[h] / window_m,
             })
         })
-        .collect();
+        .unwrap_or_default();
+    let suspension_peaks = per_hypothesis(|h, element, fraction| {
+        let p = run.suspension_peaks[h];
+        HypothesisPeak {
+            element,
+            fraction,
+            peak_margin: p.is_finite().then_some(p),
+        }
+    });
     let summary = MonitorSummary {
         suspension_margins,
         suspension_peaks,

@@ -61,9 +61,11 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
 /// on ±4 g): reported within 1 s as a kind that names it (issue 5's target;
 /// measured ≤ 0.59 s over the whole grid of `scripts/evaluate_sensor_faults.py`),
 /// D1 error back within tolerance (1 s r.m.s. ≤ 25 % of the truth's) within
-/// 5 s of the end (issue 5's target; measured ≤ 3.51 s here, the bias step's,
-/// and 2.74 s for the kinds that restart after a blind stretch), and the D1 error from
-/// 5 s to 25 s after the end below 25 %. One test per kind keeps each short.
+/// 5 s of the end (issue 5's target; measured ≤ 3.18 s over the evaluation
+/// grid, here 4.84 s for the bias step, whose restart relearns the bias over
+/// 2 s, and 1.20 s for the kinds that restart after a blind stretch), and the
+/// D1 error from 5 s to 25 s after the end below 25 %. One test per kind keeps
+/// each short.
 fn assert_fault_reported_and_recovered(kind: &str) {
     let fault = format!("{kind}@10+1");
     let a = args_on(
