@@ -1,0 +1,156 @@
+//! Frequency response of a railcar model to the rail (design-time, f64).
+//!
+//! Every wheelset runs over the same rail: wheelset `i`, `d_i = x₁ − x_i`
+//! behind wheelset 1, meets at time `t` what wheelset 1 met at `t − d_i/v`.
+//! For a harmonic rail of unit amplitude under wheelset 1, `w₁ = e^{iωt}`,
+//! the steady state of the equations of motion (`M q̈ + C q̇ + K q = Kw w +
+//! Cw ẇ`, see [`crate::model`]) is `q = Q e^{iωt}` with
+//!
+//! ```text
+//! (K − ω²M + iωC) Q = Σ_i (Kw_i + iω Cw_i) e^{−iω d_i / v},
+//! ```
+//!
+//! solved here as the real system of twice the size, `[[K − ω²M, −ωC],
+//! [ωC, K − ω²M]] [Re Q; Im Q] = [Re F; Im F]`. The delays make the response
+//! a comb in frequency (spacing `v/d_i`) whose depth is set by how much each
+//! wheelset passes on: the shape that tells one suspension element from
+//! another whatever the rail's spectrum (see [`crate::spectral`]).
+
+use crate::linalg::{Complex, LinalgError, Lu, Mat};
+use crate::model::{Coord, Model};
+
+/// Why a response could not be computed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum ResponseError {
+    /// The speed or frequency is not finite, or the speed is not positive.
+    Input,
+    /// The model lacks a coordinate the response needs.
+    Coordinate,
+    /// The dynamic stiffness is singular at this frequency.
+    Linalg(LinalgError),
+}
+
+impl From<LinalgError> for ResponseError {
+    fn from(e: LinalgError) -> Self {
+        Self::Linalg(e)
+    }
+}
+
+impl core::fmt::Display for ResponseError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Input => {
+                f.write_str("frequency response: speed and frequency must be finite, speed > 0")
+            }
+            Self::Coordinate => {
+                f.write_str("frequency response: the model lacks bogie 1's bounce or pitch")
+            }
+            Self::Linalg(e) => write!(f, "frequency response: {e}"),
+        }
+    }
+}
+
+impl core::error::Error for ResponseError {}
+
+/// `Q`: each coordinate's complex amplitude per metre of rail under
+/// wheelset 1, at angular frequency `omega` (rad/s) and speed `speed` (m/s).
+/// `S` must be `2N`.
+pub fn coordinates<const N: usize, const W: usize, const S: usize>(
+    model: &Model<N, W>,
+    omega: f64,
+    speed: f64,
+) -> Result<[Complex; N], ResponseError> {
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(ResponseError::Input);
+    }
+    let rails = core::array::from_fn(|w| {
+        let phase = -omega * (model.wheel_x[0] - model.wheel_x[w]) / speed;
+        Complex::new(libm::cos(phase), libm::sin(phase))
+    });
+    coordinates_under::<N, W, S>(model, omega, &rails)
+}
+
+/// `Q` for the rail amplitudes `rails` under each wheelset (rad/s).
+pub fn coordinates_under<const N: usize, const W: usize, const S: usize>(
+    model: &Model<N, W>,
+    omega: f64,
+    rails: &[Complex; W],
+) -> Result<[Complex; N], ResponseError> {
+    const { assert!(S == 2 * N, "S must be 2N") };
+    if !(omega.is_finite() && rails.iter().all(|r| r.re.is_finite() && r.im.is_finite())) {
+        return Err(ResponseError::Input);
+    }
+    let (k, c) = (model.stiffness(), model.damping());
+    let (kw, cw) = (model.input_stiffness(), model.input_damping());
+    let mut a: Mat<S, S> = [[0.0; S]; S];
+    for i in 0..N {
+        for j in 0..N {
+            let dynamic = k[i][j] - omega * omega * model.mass[i][j];
+            a[i][j] = dynamic;
+            a[N + i][N + j] = dynamic;
+            a[i][N + j] = -omega * c[i][j];
+            a[N + i][j] = omega * c[i][j];
+        }
+    }
+    let mut f = [0.0; S];
+    for (w, &rail) in rails.iter().enumerate() {
+        for i in 0..N {
+            let force = Complex::new(kw[i][w], omega * cw[i][w]) * rail;
+            f[i] += force.re;
+            f[N + i] += force.im;
+        }
+    }
+    let x = Lu::new(&a)?.solve(&f);
+    Ok(core::array::from_fn(|i| Complex::new(x[i], x[N + i])))
+}
+
+/// The vertical acceleration of a point of bogie 1's frame `mount_x_m`
+/// ahead of its centre, `z̈_b + x_s θ̈_b` (the accelerometer's vertical axis,
+/// see [`crate::observer`]), per metre of rail under wheelset 1, m/s² per m.
+pub fn bogie_acceleration<const N: usize, const W: usize, const S: usize>(
+    model: &Model<N, W>,
+    mount_x_m: f64,
+    omega: f64,
+    speed: f64,
+) -> Result<Complex, ResponseError> {
+    let q = coordinates::<N, W, S>(model, omega, speed)?;
+    sensor(model, mount_x_m, omega, &q)
+}
+
+/// The same per metre of rail under wheelset `wheel` (0-based) alone: the
+/// speed-free part, `H = Σ_w G_w e^{−iω d_w / v}`.
+pub fn wheelset_bogie_acceleration<const N: usize, const W: usize, const S: usize>(
+    model: &Model<N, W>,
+    mount_x_m: f64,
+    omega: f64,
+    wheel: usize,
+) -> Result<Complex, ResponseError> {
+    if wheel >= W {
+        return Err(ResponseError::Input);
+    }
+    let rails = core::array::from_fn(|w| {
+        if w == wheel {
+            Complex::ONE
+        } else {
+            Complex::ZERO
+        }
+    });
+    let q = coordinates_under::<N, W, S>(model, omega, &rails)?;
+    sensor(model, mount_x_m, omega, &q)
+}
+
+fn sensor<const N: usize, const W: usize>(
+    model: &Model<N, W>,
+    mount_x_m: f64,
+    omega: f64,
+    q: &[Complex; N],
+) -> Result<Complex, ResponseError> {
+    let z = model
+        .index_of(Coord::BogieZ(1))
+        .ok_or(ResponseError::Coordinate)?;
+    let pitch = model
+        .index_of(Coord::BogiePitch(1))
+        .ok_or(ResponseError::Coordinate)?;
+    Ok((q[z] + q[pitch].scale(mount_x_m)).scale(-omega * omega))
+}

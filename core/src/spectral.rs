@@ -1,0 +1,551 @@
+//! Suspension health from the shape of bogie 1's vertical spectrum, with the
+//! rail's spectrum left free.
+//!
+//! The observer bank ([`crate::suspension`]) scores each hypothesis with a
+//! likelihood whose rail prior fixes the spectrum's shape, so what a damper
+//! passes of the rail's short waves (`c·ẇ`, above the bogie modes) counts
+//! as evidence about the damper though no standard gives those waves' level;
+//! on rails with fewer short waves than the prior a healthy vehicle looks
+//! like a broken damper 1 (README, "The bank leans on the rail's short
+//! waves"). Here each hypothesis `h` is scored by Whittle's frequency-domain
+//! likelihood (Whittle, "The analysis of multiple stationary time series",
+//! J. R. Stat. Soc. B 15, 1953; Brockwell & Davis, *Time Series: Theory and
+//! Methods*, 1991, §10.8) of the periodogram `I_k` of the sensor's vertical
+//! acceleration,
+//!
+//! ```text
+//! ℓ_h = −n Σ_k [ln P_hk + Ī_k / P_hk],   P_hk = a_b R_hk + N,
+//! R_hk = |H_h(f_k)|² S(f_k)      (response × the prior's rail spectrum, in time)
+//! ```
+//!
+//! with `n` periodograms averaged into `Ī`, `N` the sensor's noise, and the
+//! rail's level `a_b` left free in each band `b` of [`BAND_BINS`] bins and
+//! put in at its maximum-likelihood value (a profile likelihood; the
+//! moment estimate `mean (Ī − N)/R` when noise is small). A band's level
+//! then cancels between hypotheses: only the shape of each response inside
+//! a band counts, the comb that bogie 1's two wheelsets make (spacing
+//! `v/2a`, [`crate::response`]) and the bogie modes' peaks. A study of the
+//! idea (empirical responses, z alone, 500 m at 40 km/h) ranks healthy
+//! first on healthy rides whatever the rail's short waves and names broken
+//! damper 1, spring 1, spring 2 and a 50 % damper 1
+//! (`scripts/study_spectral_suspension.py`).
+//!
+//! The periodograms are of [`SEGMENT`] observer-rate samples (block means,
+//! Hann window, the mean removed); `n` up to [`EPOCH_SEGMENTS`] of them at
+//! one speed (within [`SPEED_TOLERANCE`]) are averaged before they are
+//! scored. The expected periodogram is the spectrum smoothed by the
+//! window's kernel, so `R` is too (sampled at half-bin steps).
+//!
+//! The design keeps, per hypothesis, each wheelset's own response `G_hw(f)`
+//! (speed-free, f32) at [`POINTS`] frequencies; at a speed `v` the runtime
+//! sums them with their delays, `H_h = Σ_w G_hw e^{−iω d_w / v}`: 13 × 4 ×
+//! 127 complex numbers, 53 kB.
+//!
+//! Decisions as the bank's ([`crate::suspension::SuspensionHealth`]):
+//! evidence forgotten over a distance, a threshold over healthy, isolation
+//! from the other elements, the fraction interpolated through the element's
+//! three likelihoods. Not yet the monitor's: `railmon monitor` runs this
+//! beside the bank and reports it (summary.json `spectral`).
+
+use crate::linalg::Complex;
+use crate::model::Vertical6;
+use crate::observer::ObserverConfig;
+use crate::response::{wheelset_bogie_acceleration, ResponseError};
+use crate::suspension::{self, Finding, ELEMENTS, FRACTIONS, HYPOTHESES};
+
+/// Observer-rate samples per periodogram (1.024 s at 250 Hz).
+pub const SEGMENT: usize = 256;
+/// The first bin scored (1.95 Hz at 250 Hz: below, the bias and the rail's
+/// long waves, which the carbody filters, dominate).
+pub const FIRST_BIN: usize = 2;
+/// Bins per band of free rail level.
+pub const BAND_BINS: usize = 4;
+/// Bands scored (to bin 61, 59.6 Hz at 250 Hz).
+pub const BANDS: usize = 15;
+/// Bins scored.
+pub const BINS: usize = BANDS * BAND_BINS;
+/// Periodograms averaged before they are scored (8.2 s at 250 Hz, 91 m at
+/// 40 km/h: how often a decision can come; 16 named broken damper 2 at 579
+/// m instead of 488).
+pub const EPOCH_SEGMENTS: u16 = 8;
+/// Relative speed change that ends an average.
+pub const SPEED_TOLERANCE: f32 = 0.02;
+/// Half-bin offsets of the window's kernel taken into account, each side.
+pub const KERNEL_HALF_BINS: usize = 4;
+/// The kernel's points.
+pub const KERNEL: usize = 2 * KERNEL_HALF_BINS + 1;
+/// Frequencies the responses are kept at: half-bin steps from
+/// [`KERNEL_HALF_BINS`] half bins below the first bin to as many above the
+/// last; point `p` is `(2 FIRST_BIN − KERNEL_HALF_BINS + p) / 2` bins.
+pub const POINTS: usize = 2 * (BINS - 1) + KERNEL;
+/// Wheelsets.
+pub const WHEELS: usize = 4;
+
+/// Decision settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct SpectralConfig {
+    /// Forgetting distance of the evidence, m.
+    pub window_m: f32,
+    /// Run scored before any decision, m.
+    pub warmup_m: f32,
+    /// Evidence of the best faulted hypothesis over healthy that declares a
+    /// fault, nats. Default 100: on `scripts/evaluate_suspension.py`'s healthy
+    /// `--mismatch 10` runs the largest is 13 (210 km), and 70 on rails cut
+    /// at 0.3 m; on FRA 5 at 40 km/h broken dampers 1 and 2 pass it at 215
+    /// and 488 m, spring 1 at 581 m.
+    pub threshold: f32,
+    /// The best element's lead over every other element's best, nats.
+    pub isolation: f32,
+    /// A fault needs an estimated fraction below this.
+    pub fault_fraction: f32,
+}
+
+impl SpectralConfig {
+    pub const DEFAULT: Self = Self {
+        window_m: 1000.0,
+        warmup_m: 100.0,
+        threshold: 100.0,
+        isolation: 50.0,
+        fault_fraction: 0.75,
+    };
+}
+
+/// What [`SpectralDesign::new`] could not do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum SpectralError {
+    /// Rate, noise, mounting or a setting not finite and in range.
+    Config,
+    Response(ResponseError),
+}
+
+impl core::fmt::Display for SpectralError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            Self::Config => f.write_str(
+                "spectral health: rate, noise, mounting and settings must be finite and > 0",
+            ),
+            Self::Response(e) => e.fmt(f),
+        }
+    }
+}
+
+impl core::error::Error for SpectralError {}
+
+/// Everything the runtime needs, computed once (f64, stored f32).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpectralDesign {
+    /// `G_hwp`: hypothesis `h`'s sensor response to a unit rail under
+    /// wheelset `w` alone at point `p`, `[re, im]`, m/s² per m.
+    wheel_response: [[[[f32; 2]; POINTS]; WHEELS]; HYPOTHESES],
+    /// Each wheelset's distance behind wheelset 1, m.
+    lags_m: [f32; WHEELS],
+    /// The prior's `Ω_r`, `Ω_c`, `Ω_s`, rad/m.
+    omegas: [f32; 3],
+    /// Bin spacing, Hz.
+    bin_hz: f32,
+    rate_hz: f32,
+    /// The sensor noise's one-sided density at the observer rate, (m/s²)²/Hz.
+    noise_psd: f32,
+    /// The window's kernel at half-bin offsets, summing to 1.
+    kernel: [f32; KERNEL],
+    config: SpectralConfig,
+}
+
+impl SpectralDesign {
+    /// The bank's hypotheses on `model` (see [`suspension::hypothesis`]),
+    /// the rail prior's shape from `prior`, the sensor `mount_x_m` ahead of
+    /// bogie 1's centre, samples at `rate_hz` with white noise of
+    /// `noise_m_s2` r.m.s. each.
+    pub fn new(
+        model: &Vertical6,
+        prior: &ObserverConfig,
+        mount_x_m: f64,
+        rate_hz: f64,
+        noise_m_s2: f64,
+        config: &SpectralConfig,
+    ) -> Result<Self, SpectralError> {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let c = config;
+        let settings = [
+            c.window_m,
+            c.warmup_m + 1.0,
+            c.threshold,
+            c.isolation,
+            c.fault_fraction,
+        ];
+        if !(positive(rate_hz)
+            && positive(noise_m_s2)
+            && mount_x_m.is_finite()
+            && settings.iter().all(|&v| positive(f64::from(v))))
+        {
+            return Err(SpectralError::Config);
+        }
+        let bin_hz = rate_hz / SEGMENT as f64;
+        let mut wheel_response = [[[[0.0; 2]; POINTS]; WHEELS]; HYPOTHESES];
+        for (h, by_wheel) in wheel_response.iter_mut().enumerate() {
+            let m = match suspension::hypothesis(h) {
+                Some((id, fraction)) => suspension::faulted(model, id, fraction),
+                None => model.clone(),
+            };
+            for (w, points) in by_wheel.iter_mut().enumerate() {
+                for (p, g) in points.iter_mut().enumerate() {
+                    let omega = 2.0 * core::f64::consts::PI * point_hz(p, bin_hz);
+                    let r = wheelset_bogie_acceleration::<6, 4, 12>(&m, mount_x_m, omega, w)
+                        .map_err(SpectralError::Response)?;
+                    *g = [r.re as f32, r.im as f32];
+                }
+            }
+        }
+        Ok(Self {
+            wheel_response,
+            lags_m: core::array::from_fn(|w| (model.wheel_x[0] - model.wheel_x[w]) as f32),
+            omegas: [
+                prior.omega_r as f32,
+                prior.omega_c as f32,
+                prior.omega_s as f32,
+            ],
+            bin_hz: bin_hz as f32,
+            rate_hz: rate_hz as f32,
+            noise_psd: (noise_m_s2 * noise_m_s2 / (0.5 * rate_hz)) as f32,
+            kernel: hann_kernel().map(|k| k as f32),
+            config: *config,
+        })
+    }
+
+    /// `R_hk` at `speed` (m/s): each hypothesis's response times the prior
+    /// rail's spectrum in time, smoothed by the window's kernel (f32; about
+    /// 30 000 operations).
+    fn responses(&self, speed: f32) -> [[f32; BINS]; HYPOTHESES] {
+        // The delays' phasors and the rail's spectrum at each point.
+        let mut phasor = [[Complex::ZERO; WHEELS]; POINTS];
+        let mut rail = [0.0f32; POINTS];
+        for (p, (ph, r)) in phasor.iter_mut().zip(rail.iter_mut()).enumerate() {
+            let omega = 2.0 * core::f32::consts::PI * point_hz(p, f64::from(self.bin_hz)) as f32;
+            for (w, z) in ph.iter_mut().enumerate() {
+                let phase = -omega * self.lags_m[w] / speed;
+                *z = Complex::new(f64::from(libm::cosf(phase)), f64::from(libm::sinf(phase)));
+            }
+            *r = self.rail_spectrum(omega / speed);
+        }
+        let mut out = [[0.0; BINS]; HYPOTHESES];
+        for (by_wheel, o) in self.wheel_response.iter().zip(out.iter_mut()) {
+            let power: [f32; POINTS] = core::array::from_fn(|p| {
+                let h = (0..WHEELS).fold(Complex::ZERO, |acc, w| {
+                    let [re, im] = by_wheel[w][p];
+                    acc + Complex::new(f64::from(re), f64::from(im)) * phasor[p][w]
+                });
+                (h.re * h.re + h.im * h.im) as f32 * rail[p]
+            });
+            for (i, slot) in o.iter_mut().enumerate() {
+                *slot = self
+                    .kernel
+                    .iter()
+                    .enumerate()
+                    .map(|(m, k)| k * power[2 * i + m])
+                    .sum();
+            }
+        }
+        out
+    }
+
+    /// The prior's spectral shape at wavenumber `omega` (rad/m), up to a
+    /// constant (the observer's German/ORE form with its short-wave roll-off;
+    /// in time the density is this over `v`, a constant at one speed).
+    fn rail_spectrum(&self, omega: f32) -> f32 {
+        let [r, c, s] = self.omegas;
+        let o2 = omega * omega;
+        1.0 / ((o2 + r * r) * (o2 + c * c)) * (s * s) / (o2 + s * s)
+    }
+}
+
+/// Frequency of response point `p`, Hz.
+fn point_hz(p: usize, bin_hz: f64) -> f64 {
+    0.5 * ((2 * FIRST_BIN) as f64 - KERNEL_HALF_BINS as f64 + p as f64) * bin_hz
+}
+
+/// `|W(δ)|²` of the Hann window at half-bin offsets `δ`, normalised to sum
+/// 1: `|W(δ)| = ½ |sinc δ| / |1 − δ²|` (Harris, "On the use of windows for
+/// harmonic analysis with the discrete Fourier transform", Proc. IEEE 66(1),
+/// 1978, §4: the window's three cosine terms, the Dirichlet kernel taken as
+/// a sinc, within 1e-4 of it for 256 points), ¼ at `δ = ±1`.
+fn hann_kernel() -> [f64; KERNEL] {
+    let mut k: [f64; KERNEL] = core::array::from_fn(|m| {
+        let delta = 0.5 * (m as f64 - KERNEL_HALF_BINS as f64);
+        let w = if delta == 0.0 {
+            0.5
+        } else if libm::fabs(libm::fabs(delta) - 1.0) < 1e-12 {
+            0.25
+        } else {
+            let px = core::f64::consts::PI * delta;
+            0.5 * libm::sin(px) / px / (1.0 - delta * delta)
+        };
+        w * w
+    });
+    let sum: f64 = k.iter().sum();
+    for v in &mut k {
+        *v /= sum;
+    }
+    k
+}
+
+/// The Hann window's coefficients, `sin²(πn/N)`.
+fn hann(n: usize) -> f32 {
+    let s = libm::sinf(core::f32::consts::PI * n as f32 / SEGMENT as f32);
+    s * s
+}
+
+/// Accumulates periodograms of the sensor's vertical acceleration, scores
+/// the hypotheses on them and decides.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpectralHealth {
+    buffer: [f32; SEGMENT],
+    fill: usize,
+    segment_speed: f32,
+    segment_run_m: f32,
+    epoch: [f32; BINS],
+    epoch_segments: u16,
+    epoch_speed: f32,
+    epoch_run_m: f32,
+    responses: [[f32; BINS]; HYPOTHESES],
+    response_speed: f32,
+    evidence: [f32; HYPOTHESES],
+    scored_m: f32,
+    reported: Option<Finding>,
+}
+
+impl Default for SpectralHealth {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SpectralHealth {
+    pub const fn new() -> Self {
+        Self {
+            buffer: [0.0; SEGMENT],
+            fill: 0,
+            segment_speed: 0.0,
+            segment_run_m: 0.0,
+            epoch: [0.0; BINS],
+            epoch_segments: 0,
+            epoch_speed: 0.0,
+            epoch_run_m: 0.0,
+            responses: [[0.0; BINS]; HYPOTHESES],
+            response_speed: f32::NAN,
+            evidence: [0.0; HYPOTHESES],
+            scored_m: 0.0,
+            reported: None,
+        }
+    }
+
+    /// Forgets the evidence and the periodograms being gathered (after a
+    /// filter reset or a sensor fault); a reported finding stays reported.
+    pub fn restart(&mut self) {
+        *self = Self {
+            reported: self.reported,
+            ..Self::new()
+        };
+    }
+
+    /// One observer-rate sample of the vertical acceleration (m/s², `None`
+    /// when the block was not measured: the segment is dropped) at `speed`
+    /// (m/s), `dt` s after the last. Returns a new finding to report: a
+    /// first fault, another element, or a fraction that moved by more than
+    /// 0.2 from the last report.
+    pub fn push(
+        &mut self,
+        design: &SpectralDesign,
+        z: Option<f32>,
+        speed: f32,
+        dt: f32,
+    ) -> Option<Finding> {
+        let usable = speed.is_finite() && speed > 0.0 && dt.is_finite() && dt > 0.0;
+        let Some(z) = z.filter(|z| z.is_finite() && usable) else {
+            self.fill = 0;
+            return None;
+        };
+        if self.fill == 0 {
+            self.segment_speed = 0.0;
+            self.segment_run_m = 0.0;
+        }
+        self.buffer[self.fill] = z;
+        self.segment_speed += speed;
+        self.segment_run_m += speed * dt;
+        self.fill += 1;
+        if self.fill < SEGMENT {
+            return None;
+        }
+        self.fill = 0;
+        self.add_segment(design)
+    }
+
+    fn add_segment(&mut self, design: &SpectralDesign) -> Option<Finding> {
+        let speed = self.segment_speed / SEGMENT as f32;
+        let mut finding = None;
+        if self.epoch_segments > 0
+            && libm::fabsf(speed - self.epoch_speed) > SPEED_TOLERANCE * self.epoch_speed
+        {
+            finding = self.score_epoch(design);
+        }
+        let mean = self.buffer.iter().sum::<f32>() / SEGMENT as f32;
+        let mut x = [0.0f32; SEGMENT];
+        let mut power = 0.0;
+        for (n, (xi, &z)) in x.iter_mut().zip(&self.buffer).enumerate() {
+            let w = hann(n);
+            *xi = (z - mean) * w;
+            power += w * w;
+        }
+        let spectrum = microfft::real::rfft_256(&mut x);
+        // One-sided density: 2 |X_k|² / (fs Σ w²).
+        let scale = 2.0 / (design.rate_hz * power);
+        for (e, c) in self
+            .epoch
+            .iter_mut()
+            .zip(&spectrum[FIRST_BIN..FIRST_BIN + BINS])
+        {
+            *e += scale * (c.re * c.re + c.im * c.im);
+        }
+        let n = f32::from(self.epoch_segments);
+        self.epoch_speed = (self.epoch_speed * n + speed) / (n + 1.0);
+        self.epoch_segments += 1;
+        self.epoch_run_m += self.segment_run_m;
+        if self.epoch_segments >= EPOCH_SEGMENTS {
+            finding = self.score_epoch(design).or(finding);
+        }
+        finding
+    }
+
+    fn score_epoch(&mut self, design: &SpectralDesign) -> Option<Finding> {
+        let n = f32::from(self.epoch_segments);
+        let (speed, run) = (self.epoch_speed, self.epoch_run_m);
+        let mean: [f32; BINS] = core::array::from_fn(|k| self.epoch[k] / n);
+        self.epoch = [0.0; BINS];
+        self.epoch_segments = 0;
+        self.epoch_speed = 0.0;
+        self.epoch_run_m = 0.0;
+        // (NaN before the first: computed then.)
+        let stale = libm::fabsf(speed - self.response_speed) > 0.002 * speed
+            || self.response_speed.is_nan();
+        if stale {
+            self.responses = design.responses(speed);
+            self.response_speed = speed;
+        }
+        let forget = libm::expf(-run / design.config.window_m);
+        for (e, r) in self.evidence.iter_mut().zip(&self.responses) {
+            let l = n * profile_log_likelihood(&mean, r, design.noise_psd);
+            *e = if l.is_finite() {
+                forget * *e + l
+            } else {
+                forget * *e
+            };
+        }
+        self.scored_m += run;
+        let finding = self.assess(&design.config)?;
+        let new = self.reported.is_none_or(|r| {
+            r.element != finding.element || libm::fabsf(r.fraction - finding.fraction) > 0.2
+        });
+        new.then(|| {
+            self.reported = Some(finding);
+            finding
+        })
+    }
+
+    /// The current best explanation, if it is a fault.
+    pub fn assess(&self, config: &SpectralConfig) -> Option<Finding> {
+        if self.scored_m < config.warmup_m {
+            return None;
+        }
+        let m = self.margins();
+        let best = (1..HYPOTHESES).max_by(|&a, &b| m[a].total_cmp(&m[b]))?;
+        // (NaN margins decide nothing.)
+        if m[best].is_nan() || m[best] <= config.threshold {
+            return None;
+        }
+        let e = (best - 1) / FRACTIONS.len();
+        let runner_up = (1..HYPOTHESES)
+            .filter(|&h| (h - 1) / FRACTIONS.len() != e)
+            .map(|h| m[h])
+            .fold(f32::NEG_INFINITY, f32::max);
+        let separation = m[best] - runner_up;
+        if separation.is_nan() || separation <= config.isolation {
+            return None;
+        }
+        let base = 1 + e * FRACTIONS.len();
+        let fraction = suspension::interpolate_fraction(0.0, m[base], m[base + 1]);
+        (fraction < config.fault_fraction).then_some(Finding {
+            element: ELEMENTS[e],
+            fraction,
+        })
+    }
+
+    /// Each hypothesis's windowed evidence over the healthy one, nats
+    /// (healthy first, 0), in the bank's order.
+    pub fn margins(&self) -> [f32; HYPOTHESES] {
+        core::array::from_fn(|h| self.evidence[h] - self.evidence[0])
+    }
+
+    /// Run scored so far, m.
+    pub fn scored_m(&self) -> f32 {
+        self.scored_m
+    }
+
+    /// The last finding reported.
+    pub fn reported(&self) -> Option<Finding> {
+        self.reported
+    }
+}
+
+/// One periodogram's Whittle log-likelihood under `response`, the rail's
+/// level free in each band (its maximum-likelihood value, the moment
+/// estimate `mean (I − N)/R`, floored at a thousandth of the band's
+/// noise-free value), without the constant.
+pub fn profile_log_likelihood(
+    periodogram: &[f32; BINS],
+    response: &[f32; BINS],
+    noise: f32,
+) -> f32 {
+    let mut total = 0.0;
+    for (i, r) in periodogram
+        .chunks_exact(BAND_BINS)
+        .zip(response.chunks_exact(BAND_BINS))
+    {
+        let level = i
+            .iter()
+            .zip(r)
+            .map(|(&i, &r)| (i - noise).max(1e-3 * i) / r)
+            .sum::<f32>()
+            / BAND_BINS as f32;
+        for (&i, &r) in i.iter().zip(r) {
+            let p = level * r + noise;
+            total -= libm::logf(p) + i / p;
+        }
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The kernel against the 256-point Hann window's DTFT summed directly.
+    #[test]
+    fn hann_kernel_is_the_windows_power_at_half_bins() {
+        let direct: [f64; KERNEL] = core::array::from_fn(|m| {
+            let delta = 0.5 * (m as f64 - KERNEL_HALF_BINS as f64);
+            let (mut re, mut im) = (0.0, 0.0);
+            for n in 0..SEGMENT {
+                let w = libm::sin(core::f64::consts::PI * n as f64 / SEGMENT as f64).powi(2);
+                let phase = 2.0 * core::f64::consts::PI * delta * n as f64 / SEGMENT as f64;
+                re += w * libm::cos(phase);
+                im -= w * libm::sin(phase);
+            }
+            re * re + im * im
+        });
+        let sum: f64 = direct.iter().sum();
+        for (k, d) in hann_kernel().iter().zip(direct) {
+            assert!((k - d / sum).abs() < 1e-4, "kernel {k}, direct {}", d / sum);
+        }
+    }
+}

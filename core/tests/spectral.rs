@@ -1,0 +1,182 @@
+//! The spectral comparison (`railmon_core::spectral`): its profile
+//! likelihood against its closed form, and the whole comparison on signals
+//! drawn from one hypothesis's spectrum over rails of other shapes than
+//! the prior's.
+
+use railmon_core::model::vertical6;
+use railmon_core::observer::ObserverConfig;
+use railmon_core::presets::AALRT;
+use railmon_core::response::bogie_acceleration;
+use railmon_core::spectral::{
+    profile_log_likelihood, SpectralConfig, SpectralDesign, SpectralHealth, BAND_BINS, BINS,
+};
+use railmon_core::suspension::{self, Finding, HYPOTHESES};
+
+const RATE_HZ: f64 = 250.0;
+const MOUNT_X_M: f64 = 0.95;
+/// ADXL355 noise over the observer's 125 Hz, m/s² r.m.s.
+const NOISE: f64 = 25e-6 * 9.80665 * 11.18;
+
+fn periodogram(seed: u64) -> [f32; BINS] {
+    // Any positive numbers: a xorshift's.
+    let mut s = seed.max(1);
+    core::array::from_fn(|_| {
+        s ^= s << 13;
+        s ^= s >> 7;
+        s ^= s << 17;
+        1e-4 * (1.0 + (s % 1000) as f32 / 100.0)
+    })
+}
+
+#[test]
+fn without_noise_the_profile_is_the_closed_form() {
+    // ℓ = −Σ_b [K ln â_b + Σ_k ln R_k + K], â_b = mean_k I_k / R_k.
+    let (i, r) = (periodogram(1), periodogram(2));
+    let mut want = 0.0f64;
+    for (ib, rb) in i.chunks(BAND_BINS).zip(r.chunks(BAND_BINS)) {
+        let a: f64 = ib
+            .iter()
+            .zip(rb)
+            .map(|(&i, &r)| f64::from(i / r))
+            .sum::<f64>()
+            / BAND_BINS as f64;
+        let k = BAND_BINS as f64;
+        want -= k * a.ln() + rb.iter().map(|&r| f64::from(r).ln()).sum::<f64>() + k;
+    }
+    let got = f64::from(profile_log_likelihood(&i, &r, 0.0));
+    assert!(
+        (got - want).abs() < 1e-4 * want.abs(),
+        "{got} against {want}"
+    );
+}
+
+#[test]
+fn a_bands_level_cancels_between_hypotheses() {
+    // The rail's level in each band is free: scaling one band of the data
+    // moves every hypothesis's likelihood alike.
+    let (i, r1, r2) = (periodogram(3), periodogram(4), periodogram(5));
+    let mut scaled = i;
+    for (b, band) in scaled.chunks_mut(BAND_BINS).enumerate() {
+        for v in band {
+            *v *= 0.01 * (1 + 37 * b) as f32;
+        }
+    }
+    let d = profile_log_likelihood(&i, &r1, 0.0) - profile_log_likelihood(&i, &r2, 0.0);
+    let ds = profile_log_likelihood(&scaled, &r1, 0.0) - profile_log_likelihood(&scaled, &r2, 0.0);
+    assert!((d - ds).abs() < 1e-3 * d.abs().max(1.0), "{d} against {ds}");
+}
+
+/// The rail prior's spectral shape in time at `f_hz` and `speed`, times
+/// `(f / 10 Hz)^tilt`: the rail of another shape than the prior's.
+fn rail_psd(f_hz: f64, speed: f64, tilt: f64) -> f64 {
+    let c = ObserverConfig::DEFAULT;
+    let omega = 2.0 * std::f64::consts::PI * f_hz / speed;
+    let o2 = omega * omega;
+    let s = c.track_level / ((o2 + c.omega_r.powi(2)) * (o2 + c.omega_c.powi(2)))
+        * c.omega_s.powi(2)
+        / (o2 + c.omega_s.powi(2));
+    s * 2.0 * std::f64::consts::PI / speed * (f_hz / 10.0).powf(tilt)
+}
+
+/// 600 m at 40 km/h of the sensor's vertical acceleration at the observer
+/// rate on vehicle hypothesis `truth` over a rail of `tilt`: harmonics every
+/// 0.02 Hz from 0.5 to 70 Hz at random phases, amplitude `√(2 S Δf)`, plus
+/// the sensor's white noise. Returns each hypothesis's margin over healthy.
+fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<Finding>) {
+    let healthy = vertical6(&AALRT.params).unwrap();
+    let model = match suspension::hypothesis(truth) {
+        Some((id, fraction)) => suspension::faulted(&healthy, id, fraction),
+        None => healthy.clone(),
+    };
+    let speed = 40.0 / 3.6;
+    let mut rng = seed;
+    let mut uniform = move || {
+        rng = rng
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((rng >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let df = 0.02;
+    let tones: Vec<(f64, f64, f64)> = (0..)
+        .map(|j| 0.5 + j as f64 * df)
+        .take_while(|&f| f < 70.0)
+        .map(|f| {
+            let omega = 2.0 * std::f64::consts::PI * f;
+            let h = bogie_acceleration::<6, 4, 12>(&model, MOUNT_X_M, omega, speed).unwrap();
+            let amplitude = (2.0 * h.abs().powi(2) * rail_psd(f, speed, tilt) * df).sqrt();
+            (omega, amplitude, 2.0 * std::f64::consts::PI * uniform())
+        })
+        .collect();
+    let design = SpectralDesign::new(
+        &healthy,
+        &ObserverConfig::DEFAULT,
+        MOUNT_X_M,
+        RATE_HZ,
+        NOISE,
+        &SpectralConfig::DEFAULT,
+    )
+    .unwrap();
+    let mut health = SpectralHealth::new();
+    let mut first = None;
+    let n = (600.0 / speed * RATE_HZ) as usize;
+    for k in 0..n {
+        let t = k as f64 / RATE_HZ;
+        let z: f64 = tones.iter().map(|&(w, a, p)| a * (w * t + p).cos()).sum();
+        // Box-Muller noise.
+        let noise =
+            NOISE * (-2.0 * uniform().ln()).sqrt() * (2.0 * std::f64::consts::PI * uniform()).cos();
+        let finding = health.push(
+            &design,
+            Some((z + noise) as f32),
+            speed as f32,
+            (1.0 / RATE_HZ) as f32,
+        );
+        first = first.or(finding);
+    }
+    assert!(health.scored_m() > 500.0, "scored {} m", health.scored_m());
+    (health.margins(), first)
+}
+
+fn name(h: usize) -> String {
+    suspension::hypothesis(h).map_or("healthy".into(), |(id, f)| format!("{id}@{f}"))
+}
+
+#[test]
+fn healthy_data_ranks_healthy_first_whatever_the_rails_tilt() {
+    for (tilt, seed) in [(-2.0, 11), (0.0, 12), (2.0, 13)] {
+        let (m, finding) = margins_on(0, tilt, seed);
+        assert_eq!(finding, None, "tilt {tilt}");
+        for (h, &v) in m.iter().enumerate().skip(1) {
+            // A few nats of chance: secondary spring at 0.5 differs from
+            // healthy by little more than that over 600 m.
+            assert!(v < 10.0, "tilt {tilt}: {} gains {v} nats", name(h));
+        }
+    }
+}
+
+#[test]
+fn broken_primary_dampers_rank_their_own_hypothesis_first() {
+    for (element, tilt) in [(1, 2.0), (3, -2.0)] {
+        // Hypothesis of element `element` (suspension::ELEMENTS order) at 5 %.
+        let truth = 1 + element * suspension::FRACTIONS.len() + 1;
+        let (m, finding) = margins_on(truth, tilt, 21 + element as u64);
+        let finding = finding.expect("a finding");
+        assert_eq!(finding.element, suspension::ELEMENTS[element]);
+        assert!(finding.fraction < 0.3, "fraction {}", finding.fraction);
+        let best = (1..HYPOTHESES)
+            .max_by(|&a, &b| m[a].total_cmp(&m[b]))
+            .unwrap();
+        assert_eq!(best, truth, "{} first, margins {m:?}", name(best));
+        let other = (1..HYPOTHESES)
+            .filter(|&h| (h - 1) / suspension::FRACTIONS.len() != element)
+            .map(|h| m[h])
+            .fold(f32::NEG_INFINITY, f32::max);
+        assert!(
+            m[truth] > 50.0 && m[truth] - other > 50.0,
+            "{}: {} over healthy, {} over the other elements",
+            name(truth),
+            m[truth],
+            m[truth] - other
+        );
+    }
+}
