@@ -117,6 +117,32 @@ pub struct MonitorSummary {
     /// Each fault hypothesis's largest margin over the healthy one on a
     /// settled estimate (`RunOutput::suspension_peaks`).
     pub suspension_peaks: Vec<HypothesisPeak>,
+    /// The spectral comparison run beside the bank (core `spectral`; not
+    /// yet in the monitor's decisions).
+    pub spectral: SpectralSummary,
+}
+
+/// The spectral comparison's margins over healthy, nats.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpectralSummary {
+    /// Run scored, m.
+    pub scored_m: f32,
+    /// Its first finding (as a `suspension_fault` event would carry it).
+    pub first_finding: Option<SuspensionScore>,
+    pub hypotheses: Vec<SpectralMargin>,
+}
+
+/// One hypothesis's spectral margins over the healthy one, nats.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpectralMargin {
+    pub element: String,
+    pub fraction: f32,
+    /// Once 500 m were scored (`None` for a shorter run).
+    pub at_500_m: Option<f32>,
+    /// At the end of the run.
+    pub at_end: f32,
+    /// The largest after 100 m scored.
+    pub peak: Option<f32>,
 }
 
 /// The largest evidence one hypothesis reached against the healthy one.
@@ -272,7 +298,29 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
             peak_margin: p.is_finite().then_some(p),
         }
     });
+    let spectral = SpectralSummary {
+        scored_m: run.spectral.scored_m,
+        first_finding: run
+            .spectral
+            .first_finding
+            .map(|(f, time_s, distance_m)| SuspensionScore {
+                element: f.element.to_string(),
+                fraction: f.fraction,
+                time_s,
+                distance_m,
+            }),
+        hypotheses: per_hypothesis(|h, element, fraction| SpectralMargin {
+            element,
+            fraction,
+            at_500_m: run.spectral.at_500_m.map(|m| m[h]),
+            at_end: run.spectral.at_end[h],
+            peak: run.spectral.peaks[h]
+                .is_finite()
+                .then_some(run.spectral.peaks[h]),
+        }),
+    };
     let summary = MonitorSummary {
+        spectral,
         suspension_margins,
         suspension_peaks,
         vehicle: vehicle.name.clone(),
