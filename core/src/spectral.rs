@@ -47,7 +47,6 @@
 //! three likelihoods. Not yet the monitor's: `railmon monitor` runs this
 //! beside the bank and reports it (summary.json `spectral`).
 
-use crate::linalg::Complex;
 use crate::model::Vertical6;
 use crate::observer::ObserverConfig;
 use crate::response::{wheelset_bogie_acceleration, ResponseError};
@@ -84,6 +83,7 @@ pub const WHEELS: usize = 4;
 /// Decision settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::spectral))]
 pub struct SpectralConfig {
     /// Forgetting distance of the evidence, m.
     pub window_m: f32,
@@ -133,24 +133,26 @@ impl core::fmt::Display for SpectralError {
 
 impl core::error::Error for SpectralError {}
 
-/// Everything the runtime needs, computed once (f64, stored f32).
+/// Everything the runtime needs, computed once (f64, stored f32): a board
+/// can keep it in flash.
 #[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::spectral))]
 pub struct SpectralDesign {
     /// `G_hwp`: hypothesis `h`'s sensor response to a unit rail under
     /// wheelset `w` alone at point `p`, `[re, im]`, m/s² per m.
-    wheel_response: [[[[f32; 2]; POINTS]; WHEELS]; HYPOTHESES],
+    pub wheel_response: [[[[f32; 2]; POINTS]; WHEELS]; HYPOTHESES],
     /// Each wheelset's distance behind wheelset 1, m.
-    lags_m: [f32; WHEELS],
+    pub lags_m: [f32; WHEELS],
     /// The prior's `Ω_r`, `Ω_c`, `Ω_s`, rad/m.
-    omegas: [f32; 3],
+    pub omegas: [f32; 3],
     /// Bin spacing, Hz.
-    bin_hz: f32,
-    rate_hz: f32,
+    pub bin_hz: f32,
+    pub rate_hz: f32,
     /// The sensor noise's one-sided density at the observer rate, (m/s²)²/Hz.
-    noise_psd: f32,
+    pub noise_psd: f32,
     /// The window's kernel at half-bin offsets, summing to 1.
-    kernel: [f32; KERNEL],
-    config: SpectralConfig,
+    pub kernel: [f32; KERNEL],
+    pub config: SpectralConfig,
 }
 
 impl SpectralDesign {
@@ -214,40 +216,29 @@ impl SpectralDesign {
         })
     }
 
-    /// `R_hk` at `speed` (m/s): each hypothesis's response times the prior
-    /// rail's spectrum in time, smoothed by the window's kernel (f32; about
-    /// 30 000 operations).
-    fn responses(&self, speed: f32) -> [[f32; BINS]; HYPOTHESES] {
-        // The delays' phasors and the rail's spectrum at each point.
-        let mut phasor = [[Complex::ZERO; WHEELS]; POINTS];
-        let mut rail = [0.0f32; POINTS];
-        for (p, (ph, r)) in phasor.iter_mut().zip(rail.iter_mut()).enumerate() {
+    /// `R_hk` of hypothesis `h` at `speed` (m/s): its response times the
+    /// prior rail's spectrum in time, smoothed by the window's kernel (f32:
+    /// 508 sine-cosine pairs and about 5000 multiply-adds).
+    fn response(&self, h: usize, speed: f32) -> [f32; BINS] {
+        let by_wheel = &self.wheel_response[h];
+        let power: [f32; POINTS] = core::array::from_fn(|p| {
             let omega = 2.0 * core::f32::consts::PI * point_hz(p, f64::from(self.bin_hz)) as f32;
-            for (w, z) in ph.iter_mut().enumerate() {
-                let phase = -omega * self.lags_m[w] / speed;
-                *z = Complex::new(f64::from(libm::cosf(phase)), f64::from(libm::sinf(phase)));
+            let (mut re, mut im) = (0.0f32, 0.0f32);
+            for (w, g) in by_wheel.iter().enumerate() {
+                let (sin, cos) = libm::sincosf(-omega * self.lags_m[w] / speed);
+                let [gr, gi] = g[p];
+                re += gr * cos - gi * sin;
+                im += gr * sin + gi * cos;
             }
-            *r = self.rail_spectrum(omega / speed);
-        }
-        let mut out = [[0.0; BINS]; HYPOTHESES];
-        for (by_wheel, o) in self.wheel_response.iter().zip(out.iter_mut()) {
-            let power: [f32; POINTS] = core::array::from_fn(|p| {
-                let h = (0..WHEELS).fold(Complex::ZERO, |acc, w| {
-                    let [re, im] = by_wheel[w][p];
-                    acc + Complex::new(f64::from(re), f64::from(im)) * phasor[p][w]
-                });
-                (h.re * h.re + h.im * h.im) as f32 * rail[p]
-            });
-            for (i, slot) in o.iter_mut().enumerate() {
-                *slot = self
-                    .kernel
-                    .iter()
-                    .enumerate()
-                    .map(|(m, k)| k * power[2 * i + m])
-                    .sum();
-            }
-        }
-        out
+            (re * re + im * im) * self.rail_spectrum(omega / speed)
+        });
+        core::array::from_fn(|i| {
+            self.kernel
+                .iter()
+                .enumerate()
+                .map(|(m, k)| k * power[2 * i + m])
+                .sum()
+        })
     }
 
     /// The prior's spectral shape at wavenumber `omega` (rad/m), up to a
@@ -309,10 +300,24 @@ pub struct SpectralHealth {
     epoch_speed: f32,
     epoch_run_m: f32,
     responses: [[f32; BINS]; HYPOTHESES],
-    response_speed: f32,
+    /// The speed each hypothesis's `responses` are for (NaN: none yet).
+    response_speed: [f32; HYPOTHESES],
     evidence: [f32; HYPOTHESES],
     scored_m: f32,
     reported: Option<Finding>,
+    scoring: Option<Scoring>,
+}
+
+/// An average being scored, one hypothesis per sample (a board's sample
+/// period could not hold all thirteen with the periodogram).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Scoring {
+    mean: [f32; BINS],
+    segments: f32,
+    speed: f32,
+    run_m: f32,
+    likelihood: [f32; HYPOTHESES],
+    next: usize,
 }
 
 impl Default for SpectralHealth {
@@ -333,10 +338,11 @@ impl SpectralHealth {
             epoch_speed: 0.0,
             epoch_run_m: 0.0,
             responses: [[0.0; BINS]; HYPOTHESES],
-            response_speed: f32::NAN,
+            response_speed: [f32::NAN; HYPOTHESES],
             evidence: [0.0; HYPOTHESES],
             scored_m: 0.0,
             reported: None,
+            scoring: None,
         }
     }
 
@@ -353,8 +359,20 @@ impl SpectralHealth {
     /// when the block was not measured: the segment is dropped) at `speed`
     /// (m/s), `dt` s after the last. Returns a new finding to report: a
     /// first fault, another element, or a fraction that moved by more than
-    /// 0.2 from the last report.
+    /// 0.2 from the last report. Bounded cost: a 256-point FFT at a
+    /// segment's end, one hypothesis scored while an average is scored.
     pub fn push(
+        &mut self,
+        design: &SpectralDesign,
+        z: Option<f32>,
+        speed: f32,
+        dt: f32,
+    ) -> Option<Finding> {
+        let finding = self.score_next(design);
+        finding.or_else(|| self.add_sample(design, z, speed, dt))
+    }
+
+    fn add_sample(
         &mut self,
         design: &SpectralDesign,
         z: Option<f32>,
@@ -387,7 +405,7 @@ impl SpectralHealth {
         if self.epoch_segments > 0
             && libm::fabsf(speed - self.epoch_speed) > SPEED_TOLERANCE * self.epoch_speed
         {
-            finding = self.score_epoch(design);
+            finding = self.end_epoch(design);
         }
         let mean = self.buffer.iter().sum::<f32>() / SEGMENT as f32;
         let mut x = [0.0f32; SEGMENT];
@@ -412,36 +430,62 @@ impl SpectralHealth {
         self.epoch_segments += 1;
         self.epoch_run_m += self.segment_run_m;
         if self.epoch_segments >= EPOCH_SEGMENTS {
-            finding = self.score_epoch(design).or(finding);
+            finding = self.end_epoch(design).or(finding);
         }
         finding
     }
 
-    fn score_epoch(&mut self, design: &SpectralDesign) -> Option<Finding> {
+    /// Hands the average to the scoring, first finishing one still being
+    /// scored (only when averages end faster than thirteen samples apart).
+    fn end_epoch(&mut self, design: &SpectralDesign) -> Option<Finding> {
+        let mut finding = None;
+        while self.scoring.is_some() {
+            finding = self.score_next(design).or(finding);
+        }
         let n = f32::from(self.epoch_segments);
-        let (speed, run) = (self.epoch_speed, self.epoch_run_m);
-        let mean: [f32; BINS] = core::array::from_fn(|k| self.epoch[k] / n);
+        self.scoring = Some(Scoring {
+            mean: core::array::from_fn(|k| self.epoch[k] / n),
+            segments: n,
+            speed: self.epoch_speed,
+            run_m: self.epoch_run_m,
+            likelihood: [0.0; HYPOTHESES],
+            next: 0,
+        });
         self.epoch = [0.0; BINS];
         self.epoch_segments = 0;
         self.epoch_speed = 0.0;
         self.epoch_run_m = 0.0;
+        finding
+    }
+
+    /// Scores the next hypothesis on the average being scored; after the
+    /// last, adds the evidence and decides.
+    fn score_next(&mut self, design: &SpectralDesign) -> Option<Finding> {
+        let mut sc = self.scoring?;
+        let h = sc.next;
         // (NaN before the first: computed then.)
-        let stale = libm::fabsf(speed - self.response_speed) > 0.002 * speed
-            || self.response_speed.is_nan();
-        if stale {
-            self.responses = design.responses(speed);
-            self.response_speed = speed;
+        let cached = self.response_speed[h];
+        if libm::fabsf(sc.speed - cached) > 0.002 * sc.speed || cached.is_nan() {
+            self.responses[h] = design.response(h, sc.speed);
+            self.response_speed[h] = sc.speed;
         }
-        let forget = libm::expf(-run / design.config.window_m);
-        for (e, r) in self.evidence.iter_mut().zip(&self.responses) {
-            let l = n * profile_log_likelihood(&mean, r, design.noise_psd);
+        sc.likelihood[h] =
+            sc.segments * profile_log_likelihood(&sc.mean, &self.responses[h], design.noise_psd);
+        sc.next += 1;
+        if sc.next < HYPOTHESES {
+            self.scoring = Some(sc);
+            return None;
+        }
+        self.scoring = None;
+        let forget = libm::expf(-sc.run_m / design.config.window_m);
+        for (e, &l) in self.evidence.iter_mut().zip(&sc.likelihood) {
             *e = if l.is_finite() {
                 forget * *e + l
             } else {
                 forget * *e
             };
         }
-        self.scored_m += run;
+        self.scored_m += sc.run_m;
         let finding = self.assess(&design.config)?;
         let new = self.reported.is_none_or(|r| {
             r.element != finding.element || libm::fabsf(r.fraction - finding.fraction) > 0.2

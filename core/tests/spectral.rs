@@ -180,3 +180,44 @@ fn broken_primary_dampers_rank_their_own_hypothesis_first() {
         );
     }
 }
+
+#[test]
+fn an_average_is_scored_one_hypothesis_per_sample() {
+    // A board's sample period holds the FFT or one hypothesis's scoring,
+    // not all thirteen: the evidence moves HYPOTHESES samples after the
+    // average's last segment.
+    use railmon_core::spectral::{EPOCH_SEGMENTS, SEGMENT};
+    let healthy = vertical6(&AALRT.params).unwrap();
+    let design = SpectralDesign::new(
+        &healthy,
+        &ObserverConfig::DEFAULT,
+        MOUNT_X_M,
+        RATE_HZ,
+        NOISE,
+        &SpectralConfig::DEFAULT,
+    )
+    .unwrap();
+    let mut health = SpectralHealth::new();
+    let dt = (1.0 / RATE_HZ) as f32;
+    let z = |k: usize| 0.3 * (k as f32 * 0.37).sin() + 0.1 * (k as f32 * 1.91).cos();
+    let average = usize::from(EPOCH_SEGMENTS) * SEGMENT;
+    for k in 0..average {
+        health.push(&design, Some(z(k)), 11.0, dt);
+    }
+    for k in average..average + HYPOTHESES - 1 {
+        assert_eq!(health.scored_m(), 0.0, "scored at sample {k}");
+        health.push(&design, Some(z(k)), 11.0, dt);
+    }
+    health.push(&design, Some(z(average + HYPOTHESES)), 11.0, dt);
+    let run = average as f32 * 11.0 * dt;
+    assert!(
+        (health.scored_m() - run).abs() < 1e-3 * run,
+        "{} m",
+        health.scored_m()
+    );
+    // A gap drops the segment being gathered, not the evidence.
+    health.push(&design, None, 11.0, dt);
+    assert!(health.scored_m() > 0.0);
+    health.restart();
+    assert_eq!(health.scored_m(), 0.0);
+}
