@@ -1,5 +1,6 @@
-//! Per-sample cost of `Monitor::push` (sensor health, block mean, a bank
-//! step of 13 observers every 4 samples, track, comfort, suspension) at
+//! Per-sample cost of `Monitor::push` (sensor health, block mean, an
+//! observer step every 4 samples, track, comfort, the spectral suspension
+//! comparison) at
 //! 1 kHz, against a baseline measured in the same run: one dense 18×18 f32
 //! matrix-vector product per sample (one naive observer propagation).
 //!

@@ -2,16 +2,16 @@
 //! sample, and the events it emits.
 //!
 //! ```text
-//! Sample ─▶ sensor health ─▶ block average (1/D) ─▶ observer bank (25 filters)
-//!                                                   ├─ healthy: rail under wheelset 1 ─▶ track quality
-//!                                                   │           carbody floor accel.   ─▶ comfort
-//!                                                   │           own past estimates     ─▶ rail under bogie 2
-//!                                                   └─ all:     log-likelihoods        ─▶ suspension health
-//!                                                      (13 hypotheses; healthy and damper 1 at 5 track levels)
+//! Sample ─▶ sensor health ─▶ block average (1/D) ─┬─ observer ─┬─ rail under wheelset 1 ─▶ track quality
+//!                                                 │            ├─ carbody floor accel.   ─▶ comfort
+//!                                                 │            └─ own past estimates     ─▶ rail under bogie 2
+//!                                                 └─ vertical: periodograms ─▶ spectral comparison
+//!                                                      (13 hypotheses)      ─▶ suspension health
 //! ```
 //!
-//! Design ([`MonitorDesign::new`], f64, heavy: 13 observers × 5 track levels × 8 speeds of
-//! Riccati solutions) is separate from running ([`Monitor::new`] borrows a
+//! Design ([`MonitorDesign::new`], f64, heavy: the observer's Riccati
+//! solutions at 8 speeds × 5 track levels, the 13 hypotheses' responses
+//! to the rail) is separate from running ([`Monitor::new`] borrows a
 //! design), so a board can keep a design computed off-line in flash, and a
 //! host computes the same design at start-up: the per-sample code is the same
 //! `f32` arithmetic on both.
@@ -36,9 +36,8 @@ use crate::observer::{
 use crate::params::{Param, ParamError, VehicleParams};
 use crate::sample::Sample;
 use crate::sensor_health::{self, HealthEvent, SensorHealth, SensorHealthConfig};
-use crate::suspension::{
-    self, SuspensionConfig, SuspensionHealth, HYPOTHESES, LEVEL_HYPOTHESES, OTHER_LEVELS,
-};
+use crate::spectral::{SpectralConfig, SpectralDesign, SpectralError, SpectralHealth};
+use crate::suspension::HYPOTHESES;
 use crate::track::{self, TrackConfig, TrackDesign, TrackEvent, TrackQuality};
 
 /// Events the queue holds before the oldest is dropped.
@@ -118,7 +117,8 @@ pub struct MonitorConfig {
     pub mount_h_m: f64,
     pub track: TrackConfig,
     pub health: SensorHealthConfig,
-    pub suspension: SuspensionConfig,
+    /// The spectral comparison's decisions (see [`crate::spectral`]).
+    pub suspension: SpectralConfig,
     /// Comfort reporting interval, s (EN 12299's 5 s).
     pub comfort_interval_s: f64,
     /// Below this speed the observers stop (and restart above it), m/s.
@@ -138,7 +138,7 @@ impl MonitorConfig {
             mount_h_m: 0.0,
             track: TrackConfig::default(),
             health,
-            suspension: SuspensionConfig::DEFAULT,
+            suspension: SpectralConfig::DEFAULT,
             comfort_interval_s: 5.0,
             min_speed_m_s: 2.0,
         }
@@ -153,6 +153,7 @@ pub enum ConfigError {
     Param(ParamError),
     Model(ModelError),
     Observer(DesignError),
+    Suspension(SpectralError),
     Track(track::TrackConfigError),
     Health(sensor_health::ConfigError),
     Comfort(ComfortError),
@@ -169,6 +170,7 @@ impl core::fmt::Display for ConfigError {
             Self::Param(e) => e.fmt(f),
             Self::Model(e) => e.fmt(f),
             Self::Observer(e) => e.fmt(f),
+            Self::Suspension(e) => e.fmt(f),
             Self::Track(e) => write!(f, "track: {e:?}"),
             Self::Health(e) => write!(f, "sensor health: {e:?}"),
             Self::Comfort(e) => write!(f, "comfort: {e:?}"),
@@ -190,8 +192,10 @@ pub struct MonitorDesign {
     pub decimation: u32,
     /// Observer rate, Hz.
     pub observer_rate_hz: f64,
-    /// The bank, healthy first (see [`suspension::hypothesis`]).
-    pub bank: [FilterDesign; HYPOTHESES],
+    /// The observer of the healthy vehicle.
+    pub observer: FilterDesign,
+    /// The suspension hypotheses' responses (see [`crate::suspension`]).
+    pub spectral: SpectralDesign,
     pub floor: FloorRows,
     /// Wheelsets 3 and 4 behind wheelset 1, m.
     pub rear_lags_m: [f32; observer::LAGS],
@@ -231,17 +235,20 @@ impl MonitorDesign {
         oc.mount_h_m = config.mount_h_m;
         oc.rate_hz = rate;
         oc.noise_bandwidth_hz = 0.5 * rate;
-        let bank = suspension::design_bank(&m, &oc).map_err(ConfigError::Observer)?;
+        let observer = observer::design(&m, &oc).map_err(ConfigError::Observer)?;
+        // The sensor's own noise over the observer's band (the spectral
+        // comparison has no use for the observer's model-error floor: what
+        // vertical6 misses is in every hypothesis alike).
+        let noise = oc.noise_density * libm::sqrt(oc.noise_bandwidth_hz);
+        let spectral = SpectralDesign::new(&m, &oc, oc.mount_x_m, rate, noise, &config.suspension)
+            .map_err(ConfigError::Suspension)?;
         let floor = observer::floor_rows(&m).map_err(ConfigError::Observer)?;
         let rear_lags_m = [
             (m.wheel_x[0] - m.wheel_x[1]) as f32,
             (m.wheel_x[0] - m.wheel_x[2]) as f32,
             (m.wheel_x[0] - m.wheel_x[3]) as f32,
         ];
-        let bogie = [rear_lags_m[0]; observer::LAGS];
-        if !RearInputs::<{ observer::REAR_CAPACITY }>::fits(rear_lags_m)
-            || !RearInputs::<{ observer::BOGIE_LINE_CAPACITY }>::fits(bogie)
-        {
+        if !RearInputs::<{ observer::REAR_CAPACITY }>::fits(rear_lags_m) {
             return Err(ConfigError::VehicleTooLong);
         }
         let bogie_x = 0.5 * (m.wheel_x[0] + m.wheel_x[1]);
@@ -253,7 +260,8 @@ impl MonitorDesign {
             config,
             decimation,
             observer_rate_hz: rate,
-            bank,
+            observer,
+            spectral,
             floor,
             rear_lags_m,
             floor_x_m: [bogie_x as f32, 0.0, -bogie_x as f32],
@@ -326,59 +334,22 @@ struct Block {
     speed_sum: f32,
 }
 
-/// A bank step whose other filters have not all run yet (see
-/// [`Monitor::advance_bank`]).
-struct PendingLevels {
-    t: f64,
-    s: f64,
-    ahead: f64,
-    speed: f32,
-    y: Option<[f32; MEASUREMENTS]>,
-    known: [f32; KNOWN],
-    known_rate: [f32; KNOWN],
-    bank: [Option<Update>; HYPOTHESES],
-    levels: [[Option<Update>; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
-    /// Filters run so far: the faulted hypotheses, then the level filters
-    /// in `(hypothesis, level)` order.
-    next: usize,
-    ds: f32,
-    settled: bool,
-}
-
-/// Bank filters stepped per sample between bank steps: the 24 besides the
-/// healthy one over the three samples before the next block ends.
-pub const BANK_FILTERS_PER_SAMPLE: usize = 8;
-
 /// The monitor. Fixed size, no allocation; `push` has a bounded cost (the
-/// healthy filter at most every [`MonitorDesign::decimation`] samples and
-/// [`BANK_FILTERS_PER_SAMPLE`] of the bank's other 24 per sample, apart from
-/// gap bridging, bounded by [`MAX_FILL_SAMPLES`]).
+/// observer and one step of the spectral comparison at most every
+/// [`MonitorDesign::decimation`] samples, apart from gap bridging, bounded
+/// by [`MAX_FILL_SAMPLES`]).
 pub struct Monitor<'d> {
     design: &'d MonitorDesign,
     health: SensorHealth,
-    filters: [Filter; HYPOTHESES],
+    filter: Filter,
     rear: RearInputs,
-    /// Each faulted hypothesis's own past rail under wheelset 1, read back
-    /// as the rail under wheelset 2 (its bogie-1 chord); the rail under
-    /// bogie 2 stays the healthy estimate. Fed the healthy filter's rail
-    /// instead, a faulted hypothesis is charged for the healthy model's rail
-    /// under wheelset 2: with it, a broken primary spring 1 scored +0.6
-    /// nats/m over healthy, and primary.spring.2 at 0.5 more (misnamed).
-    /// Index 0 (healthy) is unused.
-    rear_bogie: [RearInputs<{ observer::BOGIE_LINE_CAPACITY }>; HYPOTHESES],
-    /// The level hypotheses at their other track levels (see
-    /// [`suspension::LEVEL_HYPOTHESES`]).
-    level_filters: [[Filter; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
-    /// Own rails of the level hypothesis that reads its own (damper 1 at 0.5).
-    level_lines: [RearInputs<{ observer::BOGIE_LINE_CAPACITY }>; OTHER_LEVELS],
-    pending: Option<PendingLevels>,
     track: TrackQuality,
     /// Monitor distance at the track analysis' first sample.
     track_origin_m: Option<f64>,
     comfort: [FloorComfort; FLOOR_POINTS],
     comfort_samples: u32,
     comfort_start_s: f64,
-    suspension: SuspensionHealth,
+    suspension: SpectralHealth,
     events: heapless::Deque<Event, EVENT_CAPACITY>,
     block: Block,
     last_time_s: Option<f64>,
@@ -407,7 +378,7 @@ pub struct Monitor<'d> {
 impl<'d> Monitor<'d> {
     /// A monitor running `design`, at rest; queues a `filter_reset`
     /// (`startup`) event. Inlined so that a board builds it in place: the
-    /// monitor is 29 KB, and each copy on the way out cost that much stack.
+    /// monitor is 13 KB, and each copy on the way out cost that much stack.
     #[inline(always)]
     pub fn new(design: &'d MonitorDesign) -> Result<Self, ConfigError> {
         let c = &design.config;
@@ -417,28 +388,17 @@ impl<'d> Monitor<'d> {
             sum_wb2: 0.0,
             sum_wk2: 0.0,
         };
-        let v0 = observer::SPEED_GRID_M_S[0];
         let mut m = Self {
             design,
             health: SensorHealth::new(&c.health).map_err(ConfigError::Health)?,
-            filters: core::array::from_fn(|_| Filter::new(observer::NOMINAL_LEVEL, v0)),
+            filter: Filter::new(observer::NOMINAL_LEVEL, observer::SPEED_GRID_M_S[0]),
             rear: RearInputs::new(design.rear_lags_m),
-            rear_bogie: core::array::from_fn(|_| {
-                RearInputs::new([design.rear_lags_m[0]; observer::LAGS])
-            }),
-            level_filters: core::array::from_fn(|_| {
-                core::array::from_fn(|j| Filter::new(suspension::other_level(j), v0))
-            }),
-            level_lines: core::array::from_fn(|_| {
-                RearInputs::new([design.rear_lags_m[0]; observer::LAGS])
-            }),
-            pending: None,
             track: TrackQuality::from_design(&design.track),
             track_origin_m: None,
             comfort: [comfort(), comfort(), comfort()],
             comfort_samples: 0,
             comfort_start_s: 0.0,
-            suspension: SuspensionHealth::new(&c.suspension),
+            suspension: SpectralHealth::new(),
             events: heapless::Deque::new(),
             block: Block::default(),
             last_time_s: None,
@@ -497,19 +457,18 @@ impl<'d> Monitor<'d> {
 
     /// The healthy observer's corrected state (see [`observer`] for the layout).
     pub fn state(&self) -> &[f32; STATES] {
-        self.filters[0].filtered()
+        self.filter.filtered()
     }
 
     /// Each hypothesis's windowed evidence over the healthy one, nats
-    /// (healthy first, 0; see [`SuspensionHealth::margins`]).
+    /// (healthy first, 0; see [`SpectralHealth::margins`]).
     pub fn suspension_margins(&self) -> [f32; HYPOTHESES] {
         self.suspension.margins()
     }
 
-    /// The track level the bank follows (an index of
-    /// [`observer::TRACK_LEVELS`]).
-    pub fn track_level(&self) -> usize {
-        self.suspension.level()
+    /// Run the suspension comparison has scored since it (re)started, m.
+    pub fn suspension_scored_m(&self) -> f32 {
+        self.suspension.scored_m()
     }
 
     /// The sensor checks' state.
@@ -634,7 +593,6 @@ impl<'d> Monitor<'d> {
     /// Adds one sample (or a missing one) to the block; runs an observer
     /// step when the block is full. Returns whether a step ran.
     fn accumulate(&mut self, t: f64, y: Option<[f32; MEASUREMENTS]>, speed: f32) -> bool {
-        self.advance_bank(BANK_FILTERS_PER_SAMPLE);
         let b = &mut self.block;
         b.count += 1;
         if let Some(y) = y {
@@ -662,9 +620,6 @@ impl<'d> Monitor<'d> {
         let half = 0.5 / self.design.config.sample_rate_hz;
         let te = t + half;
         let se = self.distance_m + half * f64::from(speed);
-        // Finish the last step's level filters first (a gap can bring
-        // bank steps faster than samples).
-        self.advance_bank(usize::MAX);
         self.observer_step(te, se, y, speed)
     }
 
@@ -676,25 +631,11 @@ impl<'d> Monitor<'d> {
     /// (`[z, x]`, m/s²) with the suspension evidence kept, or the bias learnt
     /// again over [`BIAS_WARMUP_S`] and the evidence forgotten when `None`.
     fn restart(&mut self, t: f64, reason: ResetReason, bias: Option<[f32; MEASUREMENTS]>) {
-        self.pending = None;
-        for f in self
-            .filters
-            .iter_mut()
-            .chain(self.level_filters.iter_mut().flatten())
-        {
-            f.reset();
-            if let Some(b) = &bias {
-                f.start_bias(b);
-            }
+        self.filter.reset();
+        if let Some(b) = &bias {
+            self.filter.start_bias(b);
         }
         self.rear.clear();
-        for r in self
-            .rear_bogie
-            .iter_mut()
-            .chain(self.level_lines.iter_mut())
-        {
-            r.clear();
-        }
         if bias.is_none() {
             // A blind stretch's restart keeps the evidence gathered before
             // it (new evidence waits RESETTLE_S); after a reset, the data
@@ -740,7 +681,7 @@ impl<'d> Monitor<'d> {
         } else {
             let limit = BLIND_RESTART_S * self.design.observer_rate_hz;
             if !self.bias_unset && f64::from(self.blind_steps) > limit {
-                let x = self.filters[0].filtered();
+                let x = self.filter.filtered();
                 let bias = [x[BIAS_Z], x[BIAS_X]];
                 self.restart(t, ResetReason::Blind, Some(bias));
             }
@@ -760,14 +701,8 @@ impl<'d> Monitor<'d> {
             }
             let n = f64::from(self.bias_count);
             let bias = [(self.bias_sum[0] / n) as f32, (self.bias_sum[1] / n) as f32];
-            for f in self
-                .filters
-                .iter_mut()
-                .chain(self.level_filters.iter_mut().flatten())
-            {
-                f.reset();
-                f.start_bias(&bias);
-            }
+            self.filter.reset();
+            self.filter.start_bias(&bias);
             self.bias_unset = false;
         }
         // The rear rails now and one step on, which bogie 1 has already
@@ -783,19 +718,15 @@ impl<'d> Monitor<'d> {
         };
         let mut known_rate = [0.0; KNOWN];
         secant(&known, &next, &mut known_rate);
-        // The healthy filter now (it gives the estimate and the rear rails);
-        // the rest of the bank over the next samples (`advance_bank`).
-        let mut updates: [Option<Update>; HYPOTHESES] = [None; HYPOTHESES];
-        let f = &mut self.filters[0];
+        let f = &mut self.filter;
         f.schedule(speed);
-        updates[0] = f.step(&self.design.bank[0], y.as_ref(), &known, &known_rate);
-        let healthy = &self.filters[0];
-        let finite = healthy.is_finite() && updates[0].is_none_or(|u| u.nis.is_finite());
+        let update = f.step(&self.design.observer, y.as_ref(), &known, &known_rate);
+        let finite = self.filter.is_finite() && update.is_none_or(|u| u.nis.is_finite());
         if !finite {
             self.reset(t, ResetReason::NotFinite);
             return false;
         }
-        if let Some(u) = updates[0] {
+        if let Some(u) = update {
             // About one second of memory at the observer rate.
             let a = (1.0 / self.design.observer_rate_hz) as f32;
             self.nis_mean += a * (u.nis.min(NIS_CLIP) - self.nis_mean);
@@ -804,24 +735,23 @@ impl<'d> Monitor<'d> {
                 return false;
             }
         }
-        let x: [f32; STATES] = *self.filters[0].filtered();
+        let x: [f32; STATES] = *self.filter.filtered();
         let rail = x[W1];
         self.rear.push(s, rail, x[W1_RATE], speed);
         let floor = observer::floor_accelerations(&self.design.floor, &x, &known);
         let settled = t >= self.settle_until_s;
-        let ds = (s - self.estimate.distance_m).max(0.0) as f32;
         self.estimate = Estimate {
             time_s: t,
             distance_m: s,
             speed_m_s: speed,
             rail_m: rail,
             floor_m_s2: floor,
-            innovation: updates[0],
+            innovation: update,
             measurement: y,
             settled,
             fresh: core::mem::take(&mut self.fresh),
         };
-        if updates[0].is_some() {
+        if update.is_some() {
             // Measured rails only: a prediction through a blind stretch
             // extrapolates the rail's slope (a 1 s stuck sensor at 70 km/h on
             // FRA 5 gave 37 mm D1 r.m.s. against a true 3.7 mm, and alerts for
@@ -831,99 +761,20 @@ impl<'d> Monitor<'d> {
             self.track_step(t, s, speed, rail);
         }
         self.comfort_step(t, s, &floor, settled);
-        self.pending = Some(PendingLevels {
-            t,
-            s,
-            ahead,
-            speed,
-            y,
-            known,
-            known_rate,
-            bank: updates,
-            levels: [[None; OTHER_LEVELS]; LEVEL_HYPOTHESES.len()],
-            next: 0,
-            ds,
-            settled,
-        });
+        // The vertical block mean to the suspension comparison, settled
+        // stretches only (an unsettled or unmeasured block ends its segment).
+        let z = y.filter(|_| settled).map(|y| y[0]);
+        if let Some(f) = self.suspension.push(&self.design.spectral, z, speed, dt) {
+            self.emit(
+                t,
+                s,
+                EventKind::SuspensionFault {
+                    element: f.element,
+                    fraction: f.fraction,
+                },
+            );
+        }
         true
-    }
-
-    /// Steps up to `budget` of the bank's other filters on the pending step
-    /// (the faulted hypotheses, then the level filters; in order, so the
-    /// results are the same whenever they run), and once all have run,
-    /// hands the step's evidence to the suspension comparison. Spread over
-    /// the samples between bank steps, they keep every loop step short.
-    fn advance_bank(&mut self, budget: usize) {
-        let Some(mut p) = self.pending.take() else {
-            return;
-        };
-        let dt = (1.0 / self.design.observer_rate_hz) as f32;
-        let faulted = HYPOTHESES - 1;
-        let total = faulted + LEVEL_HYPOTHESES.len() * OTHER_LEVELS;
-        let stop = p.next.saturating_add(budget).min(total);
-        let level = self.suspension.level();
-        while p.next < stop {
-            let (h, f, line) = if p.next < faulted {
-                let h = p.next + 1;
-                let f = &mut self.filters[h];
-                if !LEVEL_HYPOTHESES.contains(&h) {
-                    f.set_level(level);
-                }
-                (h, f, &mut self.rear_bogie[h])
-            } else {
-                let i = p.next - faulted;
-                let (g, j) = (i / OTHER_LEVELS, i % OTHER_LEVELS);
-                (
-                    LEVEL_HYPOTHESES[g],
-                    &mut self.level_filters[g][j],
-                    &mut self.level_lines[j],
-                )
-            };
-            let d = &self.design.bank[h];
-            f.schedule(p.speed);
-            let (mut own, mut own_rate) = (p.known, p.known_rate);
-            let own_line = suspension::reads_own_rail(h);
-            if own_line {
-                // [w₂, ẇ₂] and its secant from the hypothesis's own past rail.
-                own[..2].copy_from_slice(&line.first(p.s, p.speed));
-                let next = line.first(p.ahead, p.speed);
-                for k in 0..2 {
-                    own_rate[k] = (next[k] - own[k]) / dt;
-                }
-            }
-            let mut u = f.step(d, p.y.as_ref(), &own, &own_rate);
-            if !f.is_finite() {
-                f.reset();
-                u = None;
-            }
-            if own_line {
-                let xf = f.filtered();
-                line.push(p.s, xf[W1], xf[W1_RATE], p.speed);
-            }
-            if p.next < faulted {
-                p.bank[h] = u;
-            } else {
-                let i = p.next - faulted;
-                p.levels[i / OTHER_LEVELS][i % OTHER_LEVELS] = u;
-            }
-            p.next += 1;
-        }
-        if p.next < total {
-            self.pending = Some(p);
-            return;
-        }
-        if p.settled {
-            if let Some(f) = self.suspension.update(&p.bank, &p.levels, p.ds) {
-                self.emit(
-                    p.t,
-                    p.s,
-                    EventKind::SuspensionFault {
-                        element: f.element,
-                        fraction: f.fraction,
-                    },
-                );
-            }
-        }
     }
 
     fn track_step(&mut self, t: f64, s: f64, speed: f32, rail: f32) {

@@ -159,7 +159,7 @@ pub struct ObserverConfig {
     /// then take up an offset in `τ ≈ √N / walk` ≈ 9 s. The warm-up mean is
     /// off by the bogie's velocity change over it (14 mm/s² on z in a 2 s
     /// warm-up, FRA 6 at 70 km/h); with 1e-5 (τ ≈ 90 s) the rail estimate's
-    /// level took that up instead, drifted 0.9 m, and the bank found a
+    /// level took that up instead, drifted 0.9 m, and the former bank found a
     /// broken damper 1 on 6 of 45 healthy runs. 2e-4 (τ ≈ 5 s, 28 m at
     /// 20 km/h) began to eat D1's long waves: FRA 4's 100 m peak error at
     /// 20 km/h rose from 0.96 to 1.02 mm.
@@ -303,7 +303,7 @@ pub struct FilterDesign {
     pub speeds: [SpeedPoint; SPEED_POINTS],
     pub gains: [[GainPoint; SPEED_POINTS]; LEVELS],
     /// Smallest `1 − ρ` over the design points, `ρ` the spectral radius of
-    /// `(I − K C) A`, kept as the margin: for the AALRT bank it is 2.1e-8,
+    /// `(I − K C) A`, kept as the margin: for the AALRT observers it is 2.1e-8,
     /// which `ρ` in `f32` would round to 1.
     pub stability_margin: f32,
 }

@@ -1,13 +1,14 @@
 //! Suspension health from the shape of bogie 1's vertical spectrum, with the
 //! rail's spectrum left free.
 //!
-//! The observer bank ([`crate::suspension`]) scores each hypothesis with a
-//! likelihood whose rail prior fixes the spectrum's shape, so what a damper
-//! passes of the rail's short waves (`c·ẇ`, above the bogie modes) counts
-//! as evidence about the damper though no standard gives those waves' level;
-//! on rails with fewer short waves than the prior a healthy vehicle looks
-//! like a broken damper 1 (README, "The bank leans on the rail's short
-//! waves"). Here each hypothesis `h` is scored by Whittle's frequency-domain
+//! A bank of Kalman filters, one per hypothesis ([`crate::suspension`]),
+//! scored by their innovations, which railmon used before, has a likelihood
+//! whose rail prior fixes the spectrum's shape, so what a damper passes of
+//! the rail's short waves (`c·ẇ`, above the bogie modes) counts as evidence
+//! about the damper though no standard gives those waves' level: on rails
+//! with fewer short waves than the prior a healthy vehicle looked like a
+//! broken damper 1 (30 of 45 healthy runs; README, "Suspension health").
+//! Here each hypothesis `h` is scored by Whittle's frequency-domain
 //! likelihood (Whittle, "The analysis of multiple stationary time series",
 //! J. R. Stat. Soc. B 15, 1953; Brockwell & Davis, *Time Series: Theory and
 //! Methods*, 1991, §10.8) of the periodogram `I_k` of the sensor's vertical
@@ -41,11 +42,11 @@
 //! sums them with their delays, `H_h = Σ_w G_hw e^{−iω d_w / v}`: 13 × 4 ×
 //! 127 complex numbers, 53 kB.
 //!
-//! Decisions as the bank's ([`crate::suspension::SuspensionHealth`]):
-//! evidence forgotten over a distance, a threshold over healthy, isolation
-//! from the other elements, the fraction interpolated through the element's
-//! three likelihoods. Not yet the monitor's: `railmon monitor` runs this
-//! beside the bank and reports it (summary.json `spectral`).
+//! Decisions: evidence forgotten over a distance, a threshold over healthy,
+//! isolation from the other elements, the fraction interpolated through the
+//! element's three likelihoods ([`crate::suspension::interpolate_fraction`]).
+//! The monitor feeds it each settled, measured block mean of the vertical
+//! axis and raises its findings as `suspension_fault` events.
 
 use crate::model::Vertical6;
 use crate::observer::ObserverConfig;
@@ -152,11 +153,14 @@ pub struct SpectralDesign {
     pub noise_psd: f32,
     /// The window's kernel at half-bin offsets, summing to 1.
     pub kernel: [f32; KERNEL],
+    /// The Hann window, `sin²(πn/N)` (a table: a board's `sinf` works in
+    /// f64, which its FPU does not have).
+    pub window: [f32; SEGMENT],
     pub config: SpectralConfig,
 }
 
 impl SpectralDesign {
-    /// The bank's hypotheses on `model` (see [`suspension::hypothesis`]),
+    /// The hypotheses on `model` (see [`suspension::hypothesis`]),
     /// the rail prior's shape from `prior`, the sensor `mount_x_m` ahead of
     /// bogie 1's centre, samples at `rate_hz` with white noise of
     /// `noise_m_s2` r.m.s. each.
@@ -212,26 +216,46 @@ impl SpectralDesign {
             rate_hz: rate_hz as f32,
             noise_psd: (noise_m_s2 * noise_m_s2 / (0.5 * rate_hz)) as f32,
             kernel: hann_kernel().map(|k| k as f32),
+            window: core::array::from_fn(|n| {
+                let s = libm::sin(core::f64::consts::PI * n as f64 / SEGMENT as f64);
+                (s * s) as f32
+            }),
             config: *config,
         })
     }
 
     /// `R_hk` of hypothesis `h` at `speed` (m/s): its response times the
     /// prior rail's spectrum in time, smoothed by the window's kernel (f32:
-    /// 508 sine-cosine pairs and about 5000 multiply-adds).
+    /// 8 sine-cosine pairs, about 6000 multiply-adds). The delays' phasors
+    /// step from point to point by a fixed rotation (the points are evenly
+    /// spaced): 127 steps lose about 1e-5 of unit length in f32.
     fn response(&self, h: usize, speed: f32) -> [f32; BINS] {
         let by_wheel = &self.wheel_response[h];
-        let power: [f32; POINTS] = core::array::from_fn(|p| {
-            let omega = 2.0 * core::f32::consts::PI * point_hz(p, f64::from(self.bin_hz)) as f32;
+        let half_bin = core::f32::consts::PI * self.bin_hz;
+        let omega0 = 2.0 * core::f32::consts::PI * point_hz(0, f64::from(self.bin_hz)) as f32;
+        // e^{−iω d/v} at the first point, and its rotation per point.
+        let mut phasor: [(f32, f32); WHEELS] = core::array::from_fn(|w| {
+            let (sin, cos) = libm::sincosf(-omega0 * self.lags_m[w] / speed);
+            (cos, sin)
+        });
+        let step: [(f32, f32); WHEELS] = core::array::from_fn(|w| {
+            let (sin, cos) = libm::sincosf(-half_bin * self.lags_m[w] / speed);
+            (cos, sin)
+        });
+        let mut power = [0.0f32; POINTS];
+        for (p, out) in power.iter_mut().enumerate() {
+            let omega = omega0 + p as f32 * half_bin;
             let (mut re, mut im) = (0.0f32, 0.0f32);
             for (w, g) in by_wheel.iter().enumerate() {
-                let (sin, cos) = libm::sincosf(-omega * self.lags_m[w] / speed);
+                let (cos, sin) = phasor[w];
                 let [gr, gi] = g[p];
                 re += gr * cos - gi * sin;
                 im += gr * sin + gi * cos;
+                let (sc, ss) = step[w];
+                phasor[w] = (cos * sc - sin * ss, cos * ss + sin * sc);
             }
-            (re * re + im * im) * self.rail_spectrum(omega / speed)
-        });
+            *out = (re * re + im * im) * self.rail_spectrum(omega / speed);
+        }
         core::array::from_fn(|i| {
             self.kernel
                 .iter()
@@ -279,12 +303,6 @@ fn hann_kernel() -> [f64; KERNEL] {
         *v /= sum;
     }
     k
-}
-
-/// The Hann window's coefficients, `sin²(πn/N)`.
-fn hann(n: usize) -> f32 {
-    let s = libm::sinf(core::f32::consts::PI * n as f32 / SEGMENT as f32);
-    s * s
 }
 
 /// Accumulates periodograms of the sensor's vertical acceleration, scores
@@ -410,8 +428,7 @@ impl SpectralHealth {
         let mean = self.buffer.iter().sum::<f32>() / SEGMENT as f32;
         let mut x = [0.0f32; SEGMENT];
         let mut power = 0.0;
-        for (n, (xi, &z)) in x.iter_mut().zip(&self.buffer).enumerate() {
-            let w = hann(n);
+        for ((xi, &z), &w) in x.iter_mut().zip(&self.buffer).zip(&design.window) {
             *xi = (z - mean) * w;
             power += w * w;
         }
@@ -525,7 +542,7 @@ impl SpectralHealth {
     }
 
     /// Each hypothesis's windowed evidence over the healthy one, nats
-    /// (healthy first, 0), in the bank's order.
+    /// (healthy first, 0; see [`suspension::hypothesis`]).
     pub fn margins(&self) -> [f32; HYPOTHESES] {
         core::array::from_fn(|h| self.evidence[h] - self.evidence[0])
     }
@@ -572,6 +589,55 @@ pub fn profile_log_likelihood(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::vertical6;
+    use crate::presets::AALRT;
+    use crate::response::bogie_acceleration;
+
+    /// The runtime's f32 responses (per-wheelset tables, rotated phasors)
+    /// against the f64 joint solve at every kernel point.
+    #[test]
+    fn runtime_responses_match_the_joint_solve() {
+        let healthy = vertical6(&AALRT.params).unwrap();
+        let prior = ObserverConfig::DEFAULT;
+        let d = SpectralDesign::new(
+            &healthy,
+            &prior,
+            0.95,
+            250.0,
+            2.7e-3,
+            &SpectralConfig::DEFAULT,
+        )
+        .unwrap();
+        for (h, speed) in [(0usize, 40.0 / 3.6), (4, 20.0 / 3.6), (7, 70.0 / 3.6)] {
+            let model = match suspension::hypothesis(h) {
+                Some((id, f)) => suspension::faulted(&healthy, id, f),
+                None => healthy.clone(),
+            };
+            let got = d.response(h, speed as f32);
+            for (i, &g) in got.iter().enumerate() {
+                let want: f64 = hann_kernel()
+                    .iter()
+                    .enumerate()
+                    .map(|(m, k)| {
+                        let omega =
+                            2.0 * core::f64::consts::PI * point_hz(2 * i + m, 250.0 / 256.0);
+                        let r = bogie_acceleration::<6, 4, 12>(&model, 0.95, omega, speed).unwrap();
+                        let o2 = (omega / speed).powi(2);
+                        let shape = 1.0
+                            / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
+                            * prior.omega_s.powi(2)
+                            / (o2 + prior.omega_s.powi(2));
+                        k * r.abs().powi(2) * shape
+                    })
+                    .sum();
+                let err = (f64::from(g) - want).abs() / want;
+                assert!(
+                    err < 1e-3,
+                    "hypothesis {h}, bin {i}: {g} against {want} ({err:.1e})"
+                );
+            }
+        }
+    }
 
     /// The kernel against the 256-point Hann window's DTFT summed directly.
     #[test]

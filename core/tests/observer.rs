@@ -1,5 +1,4 @@
-//! The on-board observer and its bank: design checks against independent
-//! results.
+//! The on-board observer: design checks against independent results.
 // Matrix assembly reads best with the indices of the equations.
 #![allow(clippy::needless_range_loop)]
 
@@ -13,13 +12,8 @@ fn monitor_design_for_aalrt_is_stable_at_every_speed() {
     let cfg = MonitorConfig::new(AALRT.params, 1000.0);
     let d = MonitorDesign::new(&cfg).expect("design");
     assert_eq!(d.decimation, 4);
-    for (h, f) in d.bank.iter().enumerate() {
-        assert!(
-            f.stability_margin > 0.0,
-            "hypothesis {h}: 1 − ρ = {}",
-            f.stability_margin
-        );
-    }
+    let f = &d.observer;
+    assert!(f.stability_margin > 0.0, "1 − ρ = {}", f.stability_margin);
 }
 
 #[test]
@@ -169,7 +163,7 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
     use railmon_core::observer::*;
     let (d, p, v, dt) = design_at_speed_point(3);
     let oc = d.config.observer;
-    let fd = &d.bank[0];
+    let fd = &d.observer;
     let vb = &fd.vehicle;
     let sp = &fd.speeds[p];
     // Assemble the augmented model again from the runtime blocks.
@@ -671,7 +665,7 @@ fn observer_step_and_block_mean_match_a_fine_integration() {
     use railmon_core::observer::*;
     let (d, _, v, dt) = design_at_speed_point(3);
     let oc = d.config.observer;
-    let fd = &d.bank[0];
+    let fd = &d.observer;
     let vb = &fd.vehicle;
     let m = railmon_core::model::vertical6(&AALRT.params).unwrap();
     let ss = railmon_core::statespace::state_space::<6, 4, 12, 8>(&m).unwrap();

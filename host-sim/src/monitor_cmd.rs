@@ -110,39 +110,15 @@ pub struct MonitorSummary {
     pub sensor_fault_scores: Vec<SensorFaultScore>,
     /// Every `sensor_fault` onset: (kind, time_s).
     pub sensor_fault_events: Vec<(&'static str, f64)>,
-    /// Suspension bank diagnostics: each fault hypothesis's mean
+    /// Suspension diagnostics: each fault hypothesis's mean
     /// log-likelihood margin over the healthy one in steady state (see
     /// `RunOutput::suspension_margins`); empty for runs under 3 windows.
     pub suspension_margins: Vec<HypothesisMargin>,
     /// Each fault hypothesis's largest margin over the healthy one on a
     /// settled estimate (`RunOutput::suspension_peaks`).
     pub suspension_peaks: Vec<HypothesisPeak>,
-    /// The spectral comparison run beside the bank (core `spectral`; not
-    /// yet in the monitor's decisions).
-    pub spectral: SpectralSummary,
-}
-
-/// The spectral comparison's margins over healthy, nats.
-#[derive(Debug, Clone, Serialize)]
-pub struct SpectralSummary {
-    /// Run scored, m.
-    pub scored_m: f32,
-    /// Its first finding (as a `suspension_fault` event would carry it).
-    pub first_finding: Option<SuspensionScore>,
-    pub hypotheses: Vec<SpectralMargin>,
-}
-
-/// One hypothesis's spectral margins over the healthy one, nats.
-#[derive(Debug, Clone, Serialize)]
-pub struct SpectralMargin {
-    pub element: String,
-    pub fraction: f32,
-    /// Once 500 m were scored (`None` for a shorter run).
-    pub at_500_m: Option<f32>,
-    /// At the end of the run.
-    pub at_end: f32,
-    /// The largest after 100 m scored.
-    pub peak: Option<f32>,
+    /// Run the suspension comparison scored, m.
+    pub suspension_scored_m: f32,
 }
 
 /// The largest evidence one hypothesis reached against the healthy one.
@@ -152,6 +128,8 @@ pub struct HypothesisPeak {
     pub fraction: f32,
     /// Largest `L_h − L_0`, nats; null when no estimate settled.
     pub peak_margin: Option<f32>,
+    /// `L_h − L_0` once 500 m were scored, nats; null for a shorter run.
+    pub at_500_m: Option<f32>,
 }
 
 /// One hypothesis's steady-state evidence against the healthy one.
@@ -165,7 +143,7 @@ pub struct HypothesisMargin {
     pub rate_per_m: f32,
 }
 
-/// One row per fault hypothesis of the bank: `row(h, element, fraction)`.
+/// One row per fault hypothesis: `row(h, element, fraction)`.
 fn per_hypothesis<T>(row: impl Fn(usize, String, f32) -> T) -> Vec<T> {
     (1..railmon_core::suspension::HYPOTHESES)
         .filter_map(|h| {
@@ -296,31 +274,11 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
             element,
             fraction,
             peak_margin: p.is_finite().then_some(p),
+            at_500_m: run.suspension_at_500_m.map(|m| m[h]),
         }
     });
-    let spectral = SpectralSummary {
-        scored_m: run.spectral.scored_m,
-        first_finding: run
-            .spectral
-            .first_finding
-            .map(|(f, time_s, distance_m)| SuspensionScore {
-                element: f.element.to_string(),
-                fraction: f.fraction,
-                time_s,
-                distance_m,
-            }),
-        hypotheses: per_hypothesis(|h, element, fraction| SpectralMargin {
-            element,
-            fraction,
-            at_500_m: run.spectral.at_500_m.map(|m| m[h]),
-            at_end: run.spectral.at_end[h],
-            peak: run.spectral.peaks[h]
-                .is_finite()
-                .then_some(run.spectral.peaks[h]),
-        }),
-    };
     let summary = MonitorSummary {
-        spectral,
+        suspension_scored_m: run.suspension_scored_m,
         suspension_margins,
         suspension_peaks,
         vehicle: vehicle.name.clone(),

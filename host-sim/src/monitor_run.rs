@@ -18,11 +18,10 @@ use railmon_core::comfort::{Weighting, WeightingFilter};
 use railmon_core::event::{Event, SensorFaultKind};
 use railmon_core::linalg::ColumnMajor;
 use railmon_core::modal::natural_frequencies_hz;
-use railmon_core::model::{vertical10, vertical6, Coord, Vertical10};
+use railmon_core::model::{vertical10, Coord, Vertical10};
 use railmon_core::monitor::{Monitor, MonitorDesign};
 use railmon_core::params::{Param, VehicleParams};
 use railmon_core::sample::{Sample, Validity};
-use railmon_core::spectral::{SpectralConfig, SpectralDesign, SpectralHealth};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -195,7 +194,7 @@ pub struct RunOutput {
     pub counters: railmon_core::monitor::Counters,
     pub plant_dt_s: f64,
     /// Mean log-likelihood margin of each hypothesis over the healthy one
-    /// (`L_h − L_0` of the bank's forgotten sums, sampled every 10 m once
+    /// (`L_h − L_0` of the forgotten sums, sampled every 10 m once
     /// three forgetting windows have run, so the sums are in their steady
     /// state `≈ r_h · window` with `r_h` the evidence rate per metre), and
     /// the number of samples; `None` for a run too short.
@@ -203,26 +202,11 @@ pub struct RunOutput {
     /// The largest margin each hypothesis reached over the healthy one on a
     /// settled estimate, nats (what a decision threshold is set against).
     pub suspension_peaks: [f32; railmon_core::suspension::HYPOTHESES],
-    /// The spectral comparison ([`railmon_core::spectral`]) run beside the
-    /// bank on the same measurements.
-    pub spectral: SpectralOutput,
-}
-
-/// What the spectral comparison gave over a run.
-#[derive(Debug, Clone)]
-pub struct SpectralOutput {
-    /// Run scored, m.
-    pub scored_m: f32,
-    /// Each hypothesis's margin over healthy once 500 m were scored
+    /// Each hypothesis's margin once the comparison had scored 500 m
     /// (`None` for a shorter run), nats.
-    pub at_500_m: Option<[f32; railmon_core::suspension::HYPOTHESES]>,
-    /// The same at the end of the run.
-    pub at_end: [f32; railmon_core::suspension::HYPOTHESES],
-    /// The largest margin each reached after 100 m scored, nats.
-    pub peaks: [f32; railmon_core::suspension::HYPOTHESES],
-    /// Its first finding, with the time (s) and distance (m) of the
-    /// estimate that completed it.
-    pub first_finding: Option<(railmon_core::suspension::Finding, f64, f64)>,
+    pub suspension_at_500_m: Option<[f32; railmon_core::suspension::HYPOTHESES]>,
+    /// Run the comparison scored, m.
+    pub suspension_scored_m: f32,
 }
 
 /// The plant at rest on the rail under its wheels, `A x = −B u` with the
@@ -346,12 +330,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     let mut margin_n = 0usize;
     let mut next_margin_m = 3.0 * window_m;
     let mut peaks = [f32::NEG_INFINITY; railmon_core::suspension::HYPOTHESES];
-    let spectral_design = spectral_design(s.design)?;
-    let mut spectral = SpectralHealth::new();
-    let mut spectral_first = None;
-    let mut spectral_at_500_m = None;
-    let mut spectral_peaks = [f32::NEG_INFINITY; railmon_core::suspension::HYPOTHESES];
-    let observer_dt = (1.0 / s.design.observer_rate_hz) as f32;
+    let mut at_500_m = None;
     let progress_every = (steps / 100).max(1);
     for k in 0..=steps {
         let t = k as f64 * period;
@@ -409,29 +388,12 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
             if out.estimated {
                 let e = monitor.estimate();
                 if e.settled {
-                    let finding = spectral.push(
-                        &spectral_design,
-                        e.measurement.map(|m| m[0]),
-                        e.speed_m_s,
-                        observer_dt,
-                    );
-                    if let (Some(f), None) = (finding, spectral_first) {
-                        spectral_first = Some((f, e.time_s, e.distance_m));
-                    }
-                    let m = spectral.margins();
-                    if spectral.scored_m() >= 100.0 {
-                        for (p, m) in spectral_peaks.iter_mut().zip(m) {
-                            *p = p.max(m);
-                        }
-                    }
-                    if spectral_at_500_m.is_none() && spectral.scored_m() >= 500.0 {
-                        spectral_at_500_m = Some(m);
-                    }
-                }
-                if e.settled {
                     for (p, m) in peaks.iter_mut().zip(monitor.suspension_margins()) {
                         *p = p.max(m);
                     }
+                }
+                if at_500_m.is_none() && monitor.suspension_scored_m() >= 500.0 {
+                    at_500_m = Some(monitor.suspension_margins());
                 }
                 if e.settled && e.distance_m >= next_margin_m {
                     next_margin_m = e.distance_m + 10.0;
@@ -491,31 +453,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         suspension_margins: (margin_n > 0)
             .then(|| (margin_sum.map(|m| (m / margin_n as f64) as f32), margin_n)),
         suspension_peaks: peaks,
-        spectral: SpectralOutput {
-            scored_m: spectral.scored_m(),
-            at_500_m: spectral_at_500_m,
-            at_end: spectral.margins(),
-            peaks: spectral_peaks,
-            first_finding: spectral_first,
-        },
+        suspension_at_500_m: at_500_m,
+        suspension_scored_m: monitor.suspension_scored_m(),
     })
-}
-
-/// The spectral comparison for the monitor's design: its vehicle, rail
-/// prior, mounting and rate, the ADXL355's noise at the observer rate
-/// (the observer's, without its model-error floor), default decisions.
-fn spectral_design(design: &MonitorDesign) -> Result<SpectralDesign, Failure> {
-    let c = &design.config;
-    let model =
-        vertical6(&c.params).map_err(|e| Failure::Other(format!("spectral health: {e}")))?;
-    let noise = c.observer.noise_density * c.observer.noise_bandwidth_hz.sqrt();
-    SpectralDesign::new(
-        &model,
-        &c.observer,
-        c.observer.mount_x_m,
-        design.observer_rate_hz,
-        noise,
-        &SpectralConfig::DEFAULT,
-    )
-    .map_err(|e| Failure::Other(e.to_string()))
 }

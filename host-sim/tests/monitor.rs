@@ -46,8 +46,7 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
             c.wb_error
         );
     }
-    assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
-    assert_spectral_healthy(s);
+    assert_suspension_healthy(s);
     assert_eq!(s.resets, 0);
     // The plant starts at rest on its rail: nothing clips at t = 0 (from
     // x = 0 it fell onto the rail and saturated the sensor at 0.001 s).
@@ -58,50 +57,45 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
     );
 }
 
-/// The spectral comparison over a healthy run: most of it scored, no
-/// finding, no hypothesis more than 30 nats over healthy at any point after
-/// 100 m (measured: at most 13 over `scripts/evaluate_suspension.py`'s 45
-/// healthy `--mismatch 10` runs, 70 over its 45 on rails cut at 0.1-0.3 m;
-/// here under 1).
-fn assert_spectral_healthy(s: &railmon_sim::monitor_cmd::MonitorSummary) {
+/// The suspension comparison over a healthy run: most of it scored, no
+/// finding, no hypothesis more than 30 nats over healthy at any point
+/// (measured: at most 13 over `scripts/evaluate_suspension.py`'s 45 healthy
+/// `--mismatch 10` runs, 70 over its 45 on rails cut at 0.1-0.3 m; here
+/// under 1).
+fn assert_suspension_healthy(s: &railmon_sim::monitor_cmd::MonitorSummary) {
+    assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
     assert!(
-        s.spectral.first_finding.is_none(),
-        "{:?}",
-        s.spectral.first_finding
-    );
-    assert!(
-        s.spectral.scored_m > 0.8 * s.distance_m as f32,
+        s.suspension_scored_m > 0.8 * s.distance_m as f32,
         "scored {} m of {}",
-        s.spectral.scored_m,
+        s.suspension_scored_m,
         s.distance_m
     );
-    for h in &s.spectral.hypotheses {
-        let peak = h.peak.unwrap();
+    for h in &s.suspension_peaks {
+        let peak = h.peak_margin.unwrap();
         assert!(peak < 30.0, "{}@{}: {peak} nats", h.element, h.fraction);
     }
 }
 
-/// A rail without waves shorter than 0.2 m: the bank names a broken damper
-/// 1 on this healthy vehicle (at 229 m; README, "The bank leans on the
-/// rail's short waves"); the spectral comparison, which leaves the rail's
-/// level free in each 4 Hz band, stays with healthy.
+/// A rail without waves shorter than 0.2 m. The former observer bank, whose
+/// rail prior fixed the spectrum's shape, named a broken damper 1 on this
+/// healthy vehicle at 229 m (README, "Suspension health"); the spectral
+/// comparison leaves the rail's level free in each 4 Hz band.
 #[test]
-fn on_a_rail_without_short_waves_the_spectral_comparison_stays_healthy() {
+fn a_rail_without_short_waves_is_no_suspension_fault() {
     let out = monitor(
         &args_on("fra:5,track_length=1200,seed=3,min_wavelength=0.2", &[]),
         false,
     )
     .unwrap();
-    assert_spectral_healthy(&out.summary);
+    assert_suspension_healthy(&out.summary);
 }
 
-/// Broken primary damper 2, which the bank does not find: the spectral
-/// comparison names it, broken, within 500 m (measured: at 306 m, fraction
-/// 0.00) and ranks its broken hypothesis first after 500 m by more than 100
-/// nats over healthy and over every other element (measured 184, and 177
-/// over spring 1's).
+/// Broken primary damper 2 (which the former bank never found): named,
+/// broken, within 500 m (measured: at 306 m, fraction 0.00), its broken
+/// hypothesis first after 500 m by more than 100 nats over healthy and over
+/// every other element (measured 184, and 177 over spring 1's).
 #[test]
-fn the_spectral_comparison_ranks_a_broken_damper_2_first() {
+fn a_broken_damper_2_is_named_within_500_m() {
     let out = monitor(
         &args_on(
             "fra:5,track_length=700,seed=3",
@@ -110,10 +104,10 @@ fn the_spectral_comparison_ranks_a_broken_damper_2_first() {
         false,
     )
     .unwrap();
-    let f = out.summary.spectral.first_finding.as_ref().unwrap();
+    let f = out.summary.suspension_fault.as_ref().unwrap();
     assert_eq!(f.element, "primary.damper.2");
     assert!(f.fraction < 0.25 && f.distance_m < 500.0, "{f:?}");
-    let h = &out.summary.spectral.hypotheses;
+    let h = &out.summary.suspension_peaks;
     let at = |i: usize| h[i].at_500_m.unwrap();
     let best = (0..h.len())
         .max_by(|&a, &b| at(a).total_cmp(&at(b)))
