@@ -10,8 +10,7 @@
 //! ```
 //!
 //! Design ([`MonitorDesign::new`], f64, heavy: the observer's Riccati
-//! solutions at 8 speeds × 5 track levels, the 13 hypotheses' responses
-//! to the rail) is separate from running ([`Monitor::new`] borrows a
+//! solutions at 8 speeds, the 13 hypotheses' responses to the rail) is separate from running ([`Monitor::new`] borrows a
 //! design), so a board can keep a design computed off-line in flash, and a
 //! host computes the same design at start-up: the per-sample code is the same
 //! `f32` arithmetic on both.
@@ -391,7 +390,7 @@ impl<'d> Monitor<'d> {
         let mut m = Self {
             design,
             health: SensorHealth::new(&c.health).map_err(ConfigError::Health)?,
-            filter: Filter::new(observer::NOMINAL_LEVEL, observer::SPEED_GRID_M_S[0]),
+            filter: Filter::new(observer::SPEED_GRID_M_S[0]),
             rear: RearInputs::new(design.rear_lags_m),
             track: TrackQuality::from_design(&design.track),
             track_origin_m: None,

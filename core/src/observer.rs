@@ -61,9 +61,8 @@
 //! # Scheduling
 //!
 //! Gains and innovation covariances are designed at [`SPEED_POINTS`] speeds
-//! ([`SPEED_GRID_M_S`], 10–80 km/h) and [`LEVELS`] track levels
-//! ([`TRACK_LEVELS`]), the step's track coupling and shaping transition at
-//! each speed; the runtime interpolates them linearly in speed as it uses
+//! ([`SPEED_GRID_M_S`], 10–80 km/h), the step's track coupling and shaping
+//! transition at each speed; the runtime interpolates them linearly in speed as it uses
 //! them (the position moves only when the speed moves by more than
 //! [`RESCHEDULE_M_S`]).
 
@@ -101,15 +100,6 @@ pub const SPEED_GRID_M_S: [f32; SPEED_POINTS] = [
     70.0 / 3.6,
     80.0 / 3.6,
 ];
-/// Track levels the gains are designed at.
-pub const LEVELS: usize = 5;
-/// The levels, as multiples of [`ObserverConfig::track_level`]: the rail's
-/// spectrum is not known in advance (railmon's test tracks span FRA class 4
-/// to German low interference, 30× in level), and a prior off by a few
-/// times decides which damper-1 hypothesis wins (see [`crate::suspension`]).
-pub const TRACK_LEVELS: [f64; LEVELS] = [0.1, 0.3, 1.0, 3.0, 10.0];
-/// The level of [`ObserverConfig::track_level`] itself.
-pub const NOMINAL_LEVEL: usize = 2;
 /// Re-interpolate the schedule when the speed has moved this much, m/s.
 pub const RESCHEDULE_M_S: f32 = 0.05;
 
@@ -301,7 +291,7 @@ pub struct SpeedPoint {
 pub struct FilterDesign {
     pub vehicle: VehicleBlock,
     pub speeds: [SpeedPoint; SPEED_POINTS],
-    pub gains: [[GainPoint; SPEED_POINTS]; LEVELS],
+    pub gains: [GainPoint; SPEED_POINTS],
     /// Smallest `1 − ρ` over the design points, `ρ` the spectral radius of
     /// `(I − K C) A`, kept as the margin: for the AALRT observers it is 2.1e-8,
     /// which `ρ` in `f32` would round to 1.
@@ -659,7 +649,7 @@ pub fn design(model: &Vertical6, cfg: &ObserverConfig) -> Result<FilterDesign, D
         variance: [0.0; MEASUREMENTS],
         log_det: 0.0,
     };
-    let mut gains = [[empty; SPEED_POINTS]; LEVELS];
+    let mut gains = [empty; SPEED_POINTS];
     let mut speeds = [SpeedPoint {
         shaping: [[0.0; TRACK_ORDER]; TRACK_ORDER],
         track_in: [[0.0; TRACK_ORDER]; VEHICLE],
@@ -675,34 +665,32 @@ pub fn design(model: &Vertical6, cfg: &ObserverConfig) -> Result<FilterDesign, D
             track_in: f32m(&track),
         };
         let (a, c) = augmented(&block, &shaping, &track);
-        for (level, by_speed) in gains.iter_mut().enumerate() {
-            // White jerk of intensity q v⁵ (the spatial intensity in time).
-            let jerk = cfg.spatial_intensity() * TRACK_LEVELS[level] * libm::pow(v, 5.0);
-            let driven = driven_noise(&cont, &at, jerk, dt)?;
-            let mut q = zeros::<STATES, STATES>();
-            for i in 0..DRIVEN {
-                q[i][..DRIVEN].copy_from_slice(&driven[i]);
-            }
-            q[BIAS_Z][BIAS_Z] = cfg.bias_walk * cfg.bias_walk * dt;
-            q[BIAS_X][BIAS_X] = cfg.bias_walk * cfg.bias_walk * dt;
-            let sol = dare(&a, &c, &q, &r).map_err(|error| DesignError::Kalman {
-                speed_point: p as u8,
-                error,
-            })?;
-            stability_margin = stability_margin.min(1.0 - sol.spectral_radius);
-            let l = cholesky(&sol.s)?;
-            let l_inv = Lu::new(&l)?.inverse();
-            let det = sol.s[0][0] * sol.s[1][1] - sol.s[0][1] * sol.s[1][0];
-            by_speed[p] = GainPoint {
-                k: f32m(&sol.k),
-                whiten: [
-                    [l_inv[0][0] as f32, 0.0],
-                    [l_inv[1][0] as f32, l_inv[1][1] as f32],
-                ],
-                variance: [sol.s[0][0] as f32, sol.s[1][1] as f32],
-                log_det: libm::log(det) as f32,
-            };
+        // White jerk of intensity q v⁵ (the spatial intensity in time).
+        let jerk = cfg.spatial_intensity() * libm::pow(v, 5.0);
+        let driven = driven_noise(&cont, &at, jerk, dt)?;
+        let mut q = zeros::<STATES, STATES>();
+        for i in 0..DRIVEN {
+            q[i][..DRIVEN].copy_from_slice(&driven[i]);
         }
+        q[BIAS_Z][BIAS_Z] = cfg.bias_walk * cfg.bias_walk * dt;
+        q[BIAS_X][BIAS_X] = cfg.bias_walk * cfg.bias_walk * dt;
+        let sol = dare(&a, &c, &q, &r).map_err(|error| DesignError::Kalman {
+            speed_point: p as u8,
+            error,
+        })?;
+        stability_margin = stability_margin.min(1.0 - sol.spectral_radius);
+        let l = cholesky(&sol.s)?;
+        let l_inv = Lu::new(&l)?.inverse();
+        let det = sol.s[0][0] * sol.s[1][1] - sol.s[0][1] * sol.s[1][0];
+        gains[p] = GainPoint {
+            k: f32m(&sol.k),
+            whiten: [
+                [l_inv[0][0] as f32, 0.0],
+                [l_inv[1][0] as f32, l_inv[1][1] as f32],
+            ],
+            variance: [sol.s[0][0] as f32, sol.s[1][1] as f32],
+            log_det: libm::log(det) as f32,
+        };
     }
     Ok(FilterDesign {
         vehicle: VehicleBlock {
@@ -767,38 +755,25 @@ pub struct Filter {
     /// `x̂[k−1|k−1]`, the last corrected estimate.
     filtered: [f32; STATES],
     /// Where the speed falls in the schedule: lower point, weight of the
-    /// upper. The constants are interpolated as they are used, not copied:
-    /// a board runs 25 filters.
+    /// upper. The constants are interpolated as they are used, not copied
+    /// (a board once ran 25 filters; it still saves the copy).
     point: usize,
     weight: f32,
     scheduled_at: f32,
-    level: usize,
 }
 
 impl Filter {
-    /// A filter at rest (`x̂ = 0`) at track level `level` (an index of
-    /// [`TRACK_LEVELS`], clamped), scheduled for `speed_m_s`.
-    pub fn new(level: usize, speed_m_s: f32) -> Self {
+    /// A filter at rest (`x̂ = 0`), scheduled for `speed_m_s`.
+    pub fn new(speed_m_s: f32) -> Self {
         let mut f = Self {
             x: [0.0; STATES],
             filtered: [0.0; STATES],
             point: 0,
             weight: 0.0,
             scheduled_at: f32::NAN,
-            level: level.min(LEVELS - 1),
         };
         f.schedule(speed_m_s);
         f
-    }
-
-    /// The track level the filter runs at.
-    pub fn level(&self) -> usize {
-        self.level
-    }
-
-    /// Moves to track level `level` (clamped); the state carries over.
-    pub fn set_level(&mut self, level: usize) {
-        self.level = level.min(LEVELS - 1);
     }
 
     /// Re-positions the schedule if the speed moved by more than
@@ -811,9 +786,9 @@ impl Filter {
         }
     }
 
-    /// The gains at the scheduled speed and level.
+    /// The gains at the scheduled speed.
     fn gain<'a>(&self, design: &'a FilterDesign) -> (&'a GainPoint, &'a GainPoint, f32) {
-        let g = &design.gains[self.level];
+        let g = &design.gains;
         (&g[self.point], &g[self.point + 1], self.weight)
     }
 

@@ -238,7 +238,7 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
     let r = [[s2, 0.0], [0.0, s2]];
     let kd =
         KalmanDesign::<STATES, 2, 1>::new(&a, &[[0.0]; STATES], &c, &[[0.0]; 2], &q, &r).unwrap();
-    let fd_k = &fd.gains[NOMINAL_LEVEL][p];
+    let fd_k = &fd.gains[p];
     // Same gains (the design's f32 rounding of a few-digit matrix aside)...
     let scale = kd
         .solution
@@ -259,7 +259,7 @@ fn runtime_filter_matches_the_reference_kalman_filter() {
     }
     // ...and the same estimates on the same measurements.
     let mut kf = kd.filter();
-    let mut f = Filter::new(NOMINAL_LEVEL, v as f32);
+    let mut f = Filter::new(v as f32);
     let mut worst = 0.0f32;
     for k in 0..3000 {
         let t = k as f32 * 0.004;
@@ -744,7 +744,7 @@ fn observer_step_and_block_mean_match_a_fine_integration() {
         rate[2 * j] = ((u1[1 + j] - u0[1 + j]) / dt) as f32;
         rate[2 * j + 1] = ((u1[5 + j] - u0[5 + j]) / dt) as f32;
     }
-    let mut filt = Filter::new(NOMINAL_LEVEL, v as f32);
+    let mut filt = Filter::new(v as f32);
     let mut x0 = [0.0f32; STATES];
     for i in 0..12 {
         x0[i] = y0[i] as f32;
