@@ -1,12 +1,13 @@
 #!/usr/bin/env python3
-"""Study (not the monitor): can the vertical accelerometer on bogie 1 tell a
-suspension fault without knowing the rail's spectrum?
+"""Study (not the monitor; the study that led to core `spectral`): can the
+vertical accelerometer on bogie 1 tell a suspension fault without knowing
+the rail's spectrum?
 
-The observer bank (core `suspension`) scores each hypothesis with a Gaussian
-likelihood whose rail prior fixes the spectrum's shape; its primary-damper
-evidence then leans on the rail's waves shorter than about 0.3 m, whose level
-no standard gives (README, "The bank leans on the rail's short waves"). This
-study scores the same hypotheses with Whittle's frequency-domain likelihood
+The observer bank the monitor then had scored each hypothesis with a
+Gaussian likelihood whose rail prior fixed the spectrum's shape; its
+primary-damper evidence leaned on the rail's waves shorter than about 0.3 m,
+whose level no standard gives (README, "Suspension health"). This study
+scores the same hypotheses with Whittle's frequency-domain likelihood
 (Whittle 1953; e.g. Brockwell & Davis, *Time Series: Theory and Methods*,
 1991, §10.8) of the sensor's vertical acceleration z, with the rail's
 spectrum left free and constant inside each band of BAND Hz (its maximum

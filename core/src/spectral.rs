@@ -58,7 +58,13 @@ pub const SEGMENT: usize = 256;
 /// The first bin scored (1.95 Hz at 250 Hz: below, the bias and the rail's
 /// long waves, which the carbody filters, dominate).
 pub const FIRST_BIN: usize = 2;
-/// Bins per band of free rail level.
+/// Bins per band of free rail level (3.9 Hz at 250 Hz). Wider bands keep
+/// more of each response's shape and so more evidence, but take less of the
+/// rail's shape up: with 6 (5.9 Hz) broken spring 1 was named at 399 m
+/// instead of 581 m, broken damper 2 at 307 instead of 489, a 50 % damper 1
+/// at 1217 m instead of 3766, and a healthy vehicle on FRA 4 with no waves
+/// under 0.3 m (20 km/h, `--mismatch 10`) had a false damper 1 at 882 m
+/// (here: 70 nats at most); 8 was alike.
 pub const BAND_BINS: usize = 4;
 /// Bands scored (to bin 61, 59.6 Hz at 250 Hz).
 pub const BANDS: usize = 15;
