@@ -635,10 +635,15 @@ impl<'d> Monitor<'d> {
             self.filter.start_bias(b);
         }
         self.rear.clear();
-        if bias.is_none() {
-            // A blind stretch's restart keeps the evidence gathered before
-            // it (new evidence waits RESETTLE_S); after a reset, the data
-            // before it may have been bad already.
+        let data_were_good = bias.is_some() || reason == ResetReason::SpeedRange;
+        if data_were_good {
+            // A blind stretch's restart or a stop keeps the suspension
+            // evidence gathered before it (a segment in progress ends; new
+            // evidence waits RESETTLE_S): a tram stops every few hundred
+            // metres, and findings take 200 m to several km. After a reset
+            // the data before it may have been bad already.
+            self.suspension.break_segment();
+        } else {
             self.suspension.restart();
         }
         self.nis_mean = 2.0;

@@ -23,7 +23,8 @@ use crate::model::{Coord, Model};
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum ResponseError {
-    /// The speed or frequency is not finite, or the speed is not positive.
+    /// The speed or frequency is not finite, the speed is not positive, or
+    /// the wheelset is out of range.
     Input,
     /// The model lacks a coordinate the response needs.
     Coordinate,
@@ -71,7 +72,8 @@ pub fn coordinates<const N: usize, const W: usize, const S: usize>(
     coordinates_under::<N, W, S>(model, omega, &rails)
 }
 
-/// `Q` for the rail amplitudes `rails` under each wheelset (rad/s).
+/// `Q` for the rail amplitudes `rails` under each wheelset, at angular
+/// frequency `omega` (rad/s).
 pub fn coordinates_under<const N: usize, const W: usize, const S: usize>(
     model: &Model<N, W>,
     omega: f64,

@@ -61,7 +61,7 @@ pub const FIRST_BIN: usize = 2;
 /// Bins per band of free rail level (3.9 Hz at 250 Hz). Wider bands keep
 /// more of each response's shape and so more evidence, but take less of the
 /// rail's shape up: with 6 (5.9 Hz) broken spring 1 was named at 399 m
-/// instead of 581 m, broken damper 2 at 307 instead of 489, a 50 % damper 1
+/// instead of 581 m (as measured then), broken damper 2 at 307 instead of 489, a 50 % damper 1
 /// at 1217 m instead of 3766, and a healthy vehicle on FRA 4 with no waves
 /// under 0.3 m (20 km/h, `--mismatch 10`) had a false damper 1 at 882 m
 /// (here: 70 nats at most); 8 was alike.
@@ -74,8 +74,10 @@ pub const BINS: usize = BANDS * BAND_BINS;
 /// 40 km/h: how often a decision can come; 16 named broken damper 2 at 579
 /// m instead of 488).
 pub const EPOCH_SEGMENTS: u16 = 8;
-/// Relative speed change that ends an average.
-pub const SPEED_TOLERANCE: f32 = 0.02;
+/// Relative speed spread allowed within a segment and within an average:
+/// a wider one drops the segment or ends the average. The wheelbase comb
+/// moves by `f Δv / v`: 0.6 bins at 60 Hz for 1 %.
+pub const SPEED_TOLERANCE: f32 = 0.01;
 /// Half-bin offsets of the window's kernel taken into account, each side.
 pub const KERNEL_HALF_BINS: usize = 4;
 /// The kernel's points.
@@ -98,9 +100,9 @@ pub struct SpectralConfig {
     pub warmup_m: f32,
     /// Evidence of the best faulted hypothesis over healthy that declares a
     /// fault, nats. Default 100: on `scripts/evaluate_suspension.py`'s healthy
-    /// `--mismatch 10` runs the largest is 13 (210 km), and 70 on rails cut
-    /// at 0.3 m; on FRA 5 at 40 km/h broken dampers 1 and 2 pass it at 215
-    /// and 488 m, spring 1 at 581 m.
+    /// `--mismatch 10` runs the largest is 13 (210 km), and 67 on rails cut
+    /// at 0.3 m; on FRA 5 at 40 km/h broken dampers 1 and 2 pass it at 216
+    /// and 489 m, spring 1 at 672 m.
     pub threshold: f32,
     /// The best element's lead over every other element's best, nats.
     pub isolation: f32,
@@ -131,7 +133,7 @@ impl core::fmt::Display for SpectralError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
             Self::Config => f.write_str(
-                "spectral health: rate, noise, mounting and settings must be finite and > 0",
+                "spectral health: rate, noise, mounting and settings must be finite and > 0 (warm-up ≥ 0)",
             ),
             Self::Response(e) => e.fmt(f),
         }
@@ -248,26 +250,42 @@ impl SpectralDesign {
             let (sin, cos) = libm::sincosf(-half_bin * self.lags_m[w] / speed);
             (cos, sin)
         });
-        let mut power = [0.0f32; POINTS];
-        for (p, out) in power.iter_mut().enumerate() {
+        // Each bogie's wheelsets together (their comb, period v/2a in
+        // frequency, is resolved by half-bin points), and the two bogies'
+        // cross term, whose period v/(bogie spacing) is not: the window's
+        // kernel averages it to the window's autocorrelation at the lag
+        // (Priestley, *Spectral Analysis and Time Series*, 1981, §6.2.3),
+        // nothing once the lag passes a segment (under about 41 km/h).
+        let mut within = [0.0f32; POINTS];
+        let mut cross = [0.0f32; POINTS];
+        for p in 0..POINTS {
             let omega = omega0 + p as f32 * half_bin;
-            let (mut re, mut im) = (0.0f32, 0.0f32);
-            for (w, g) in by_wheel.iter().enumerate() {
+            let mut a = [(0.0f32, 0.0f32); WHEELS];
+            for (w, (g, aw)) in by_wheel.iter().zip(a.iter_mut()).enumerate() {
                 let (cos, sin) = phasor[w];
                 let [gr, gi] = g[p];
-                re += gr * cos - gi * sin;
-                im += gr * sin + gi * cos;
+                *aw = (gr * cos - gi * sin, gr * sin + gi * cos);
                 let (sc, ss) = step[w];
                 phasor[w] = (cos * sc - sin * ss, cos * ss + sin * sc);
             }
-            *out = (re * re + im * im) * self.rail_spectrum(omega / speed);
+            let front = (a[0].0 + a[1].0, a[0].1 + a[1].1);
+            let rear = (a[2].0 + a[3].0, a[2].1 + a[3].1);
+            let rail = self.rail_spectrum(omega / speed);
+            within[p] =
+                (front.0 * front.0 + front.1 * front.1 + rear.0 * rear.0 + rear.1 * rear.1) * rail;
+            cross[p] = 2.0 * (front.0 * rear.0 + front.1 * rear.1) * rail;
         }
+        let spacing = 0.5 * (self.lags_m[2] + self.lags_m[3] - self.lags_m[0] - self.lags_m[1]);
+        let segment_s = SEGMENT as f32 / self.rate_hz;
+        let rho = hann_autocorrelation(spacing / speed / segment_s);
         core::array::from_fn(|i| {
-            self.kernel
+            let smoothed: f32 = self
+                .kernel
                 .iter()
                 .enumerate()
-                .map(|(m, k)| k * power[2 * i + m])
-                .sum()
+                .map(|(m, k)| k * within[2 * i + m])
+                .sum();
+            smoothed + rho * cross[2 * i + KERNEL_HALF_BINS]
         })
     }
 
@@ -311,6 +329,18 @@ fn hann_kernel() -> [f64; KERNEL] {
     k
 }
 
+/// The Hann window's autocorrelation at a lag of `x` window lengths,
+/// normalised to 1 at 0: `⅔ [(1 − x)(1 + ½ cos 2πx) + (3/4π) sin 2πx]` for
+/// `0 ≤ x ≤ 1` (the integral of `sin²(πt/T) sin²(π(t + xT)/T)`), 0 beyond.
+fn hann_autocorrelation(x: f32) -> f32 {
+    let x = libm::fabsf(x);
+    if x.is_nan() || x >= 1.0 {
+        return 0.0;
+    }
+    let (sin, cos) = libm::sincosf(2.0 * core::f32::consts::PI * x);
+    (2.0 / 3.0) * ((1.0 - x) * (1.0 + 0.5 * cos) + 0.75 / core::f32::consts::PI * sin)
+}
+
 /// Accumulates periodograms of the sensor's vertical acceleration, scores
 /// the hypotheses on them and decides.
 #[derive(Clone, Debug, PartialEq)]
@@ -319,10 +349,14 @@ pub struct SpectralHealth {
     fill: usize,
     segment_speed: f32,
     segment_run_m: f32,
+    /// The segment's lowest and highest speed, m/s.
+    segment_range: (f32, f32),
     epoch: [f32; BINS],
     epoch_segments: u16,
     epoch_speed: f32,
     epoch_run_m: f32,
+    /// The average's lowest and highest segment speed, m/s.
+    epoch_range: (f32, f32),
     responses: [[f32; BINS]; HYPOTHESES],
     /// The speed each hypothesis's `responses` are for (NaN: none yet).
     response_speed: [f32; HYPOTHESES],
@@ -357,10 +391,12 @@ impl SpectralHealth {
             fill: 0,
             segment_speed: 0.0,
             segment_run_m: 0.0,
+            segment_range: (f32::INFINITY, f32::NEG_INFINITY),
             epoch: [0.0; BINS],
             epoch_segments: 0,
             epoch_speed: 0.0,
             epoch_run_m: 0.0,
+            epoch_range: (f32::INFINITY, f32::NEG_INFINITY),
             responses: [[0.0; BINS]; HYPOTHESES],
             response_speed: [f32::NAN; HYPOTHESES],
             evidence: [0.0; HYPOTHESES],
@@ -379,6 +415,12 @@ impl SpectralHealth {
         };
     }
 
+    /// Ends the segment being gathered (a gap in the data); the evidence
+    /// and the average so far stay.
+    pub fn break_segment(&mut self) {
+        self.fill = 0;
+    }
+
     /// One observer-rate sample of the vertical acceleration (m/s², `None`
     /// when the block was not measured: the segment is dropped) at `speed`
     /// (m/s), `dt` s after the last. Returns a new finding to report: a
@@ -392,8 +434,11 @@ impl SpectralHealth {
         speed: f32,
         dt: f32,
     ) -> Option<Finding> {
-        let finding = self.score_next(design);
-        finding.or_else(|| self.add_sample(design, z, speed, dt))
+        // (Both cannot find at once: an average ends 256 pushes after the
+        // last, and its scoring takes HYPOTHESES of them.)
+        let scored = self.score_next(design);
+        let added = self.add_sample(design, z, speed, dt);
+        scored.or(added)
     }
 
     fn add_sample(
@@ -411,10 +456,13 @@ impl SpectralHealth {
         if self.fill == 0 {
             self.segment_speed = 0.0;
             self.segment_run_m = 0.0;
+            self.segment_range = (speed, speed);
         }
         self.buffer[self.fill] = z;
         self.segment_speed += speed;
         self.segment_run_m += speed * dt;
+        let (lo, hi) = self.segment_range;
+        self.segment_range = (lo.min(speed), hi.max(speed));
         self.fill += 1;
         if self.fill < SEGMENT {
             return None;
@@ -425,10 +473,14 @@ impl SpectralHealth {
 
     fn add_segment(&mut self, design: &SpectralDesign) -> Option<Finding> {
         let speed = self.segment_speed / SEGMENT as f32;
+        let (lo, hi) = self.segment_range;
+        if hi - lo > SPEED_TOLERANCE * speed {
+            // Accelerating or braking: the comb smeared within the segment.
+            return None;
+        }
         let mut finding = None;
-        if self.epoch_segments > 0
-            && libm::fabsf(speed - self.epoch_speed) > SPEED_TOLERANCE * self.epoch_speed
-        {
+        let (elo, ehi) = self.epoch_range;
+        if self.epoch_segments > 0 && ehi.max(speed) - elo.min(speed) > SPEED_TOLERANCE * speed {
             finding = self.end_epoch(design);
         }
         let mean = self.buffer.iter().sum::<f32>() / SEGMENT as f32;
@@ -452,6 +504,8 @@ impl SpectralHealth {
         self.epoch_speed = (self.epoch_speed * n + speed) / (n + 1.0);
         self.epoch_segments += 1;
         self.epoch_run_m += self.segment_run_m;
+        let (elo, ehi) = self.epoch_range;
+        self.epoch_range = (elo.min(speed), ehi.max(speed));
         if self.epoch_segments >= EPOCH_SEGMENTS {
             finding = self.end_epoch(design).or(finding);
         }
@@ -459,7 +513,8 @@ impl SpectralHealth {
     }
 
     /// Hands the average to the scoring, first finishing one still being
-    /// scored (only when averages end faster than thirteen samples apart).
+    /// scored (which cannot happen while a segment, 256 pushes, outlasts a
+    /// scoring, [`HYPOTHESES`] pushes; kept so that it stays correct).
     fn end_epoch(&mut self, design: &SpectralDesign) -> Option<Finding> {
         let mut finding = None;
         while self.scoring.is_some() {
@@ -478,6 +533,7 @@ impl SpectralHealth {
         self.epoch_segments = 0;
         self.epoch_speed = 0.0;
         self.epoch_run_m = 0.0;
+        self.epoch_range = (f32::INFINITY, f32::NEG_INFINITY);
         finding
     }
 
@@ -500,13 +556,13 @@ impl SpectralHealth {
             return None;
         }
         self.scoring = None;
+        if !sc.likelihood.iter().all(|l| l.is_finite()) {
+            // One hypothesis left out would shift every margin: none counts.
+            return None;
+        }
         let forget = libm::expf(-sc.run_m / design.config.window_m);
         for (e, &l) in self.evidence.iter_mut().zip(&sc.likelihood) {
-            *e = if l.is_finite() {
-                forget * *e + l
-            } else {
-                forget * *e
-            };
+            *e = forget * *e + l;
         }
         self.scored_m += sc.run_m;
         let finding = self.assess(&design.config)?;
@@ -565,9 +621,9 @@ impl SpectralHealth {
 }
 
 /// One periodogram's Whittle log-likelihood under `response`, the rail's
-/// level free in each band (its maximum-likelihood value, the moment
-/// estimate `mean (I − N)/R`, floored at a thousandth of the band's
-/// noise-free value), without the constant.
+/// level free in each band (the moment estimate `mean (I − N)/R`, each
+/// bin's `I − N` floored at `I/1000`: the maximum-likelihood value when the
+/// noise is small), without the constant.
 pub fn profile_log_likelihood(
     periodogram: &[f32; BINS],
     response: &[f32; BINS],
@@ -599,10 +655,12 @@ mod tests {
     use crate::presets::AALRT;
     use crate::response::bogie_acceleration;
 
-    /// The runtime's f32 responses (per-wheelset tables, rotated phasors)
-    /// against the f64 joint solve at every kernel point.
+    /// The runtime's f32 responses (per-wheelset tables, rotated phasors,
+    /// half-bin kernel, the bogies' cross term by the window's lag) against
+    /// the expected periodogram integrated finely: `Σ |W(ν − f_k)|² |H(ν)|²
+    /// S(ν)` over 1/16-bin steps, ±8 bins, `H` the f64 joint solve.
     #[test]
-    fn runtime_responses_match_the_joint_solve() {
+    fn runtime_responses_match_the_expected_periodogram() {
         let healthy = vertical6(&AALRT.params).unwrap();
         let prior = ObserverConfig::DEFAULT;
         let d = SpectralDesign::new(
@@ -614,34 +672,68 @@ mod tests {
             &SpectralConfig::DEFAULT,
         )
         .unwrap();
-        for (h, speed) in [(0usize, 40.0 / 3.6), (4, 20.0 / 3.6), (7, 70.0 / 3.6)] {
+        let bin = 250.0 / SEGMENT as f64;
+        let power = |delta: f64| {
+            let w = if delta.abs() < 1e-9 {
+                0.5
+            } else if (delta.abs() - 1.0).abs() < 1e-9 {
+                0.25
+            } else {
+                let px = core::f64::consts::PI * delta;
+                0.5 * libm::sin(px) / px / (1.0 - delta * delta)
+            };
+            w * w
+        };
+        let mut worst = 0.0f64;
+        for (h, kmh) in [(0usize, 40.0), (4, 20.0), (7, 70.0), (0, 55.0)] {
+            let speed = kmh / 3.6;
             let model = match suspension::hypothesis(h) {
                 Some((id, f)) => suspension::faulted(&healthy, id, f),
                 None => healthy.clone(),
             };
             let got = d.response(h, speed as f32);
-            for (i, &g) in got.iter().enumerate() {
-                let want: f64 = hann_kernel()
-                    .iter()
-                    .enumerate()
-                    .map(|(m, k)| {
-                        let omega =
-                            2.0 * core::f64::consts::PI * point_hz(2 * i + m, 250.0 / 256.0);
-                        let r = bogie_acceleration::<6, 4, 12>(&model, 0.95, omega, speed).unwrap();
-                        let o2 = (omega / speed).powi(2);
-                        let shape = 1.0
-                            / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
-                            * prior.omega_s.powi(2)
-                            / (o2 + prior.omega_s.powi(2));
-                        k * r.abs().powi(2) * shape
-                    })
-                    .sum();
+            for (i, &g) in got.iter().enumerate().step_by(3) {
+                let centre = (FIRST_BIN + i) as f64;
+                let (mut sum, mut weight) = (0.0, 0.0);
+                for j in -128i32..=128 {
+                    let delta = f64::from(j) / 16.0;
+                    let omega = 2.0 * core::f64::consts::PI * (centre + delta) * bin;
+                    let r = bogie_acceleration::<6, 4, 12>(&model, 0.95, omega, speed).unwrap();
+                    let o2 = (omega / speed).powi(2);
+                    let shape = 1.0 / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
+                        * prior.omega_s.powi(2)
+                        / (o2 + prior.omega_s.powi(2));
+                    let k = power(delta);
+                    sum += k * r.abs().powi(2) * shape;
+                    weight += k;
+                }
+                let want = sum / weight;
                 let err = (f64::from(g) - want).abs() / want;
+                worst = worst.max(err);
                 assert!(
-                    err < 1e-3,
-                    "hypothesis {h}, bin {i}: {g} against {want} ({err:.1e})"
+                    err < 0.03,
+                    "hypothesis {h} at {kmh} km/h, bin {i}: {g} against {want} ({err:.3})"
                 );
             }
+        }
+        assert!(worst > 0.0);
+    }
+
+    /// The lag window against the 256-point window's own products.
+    #[test]
+    fn hann_autocorrelation_is_the_windows() {
+        let w = |n: i64| {
+            if (0..SEGMENT as i64).contains(&n) {
+                libm::sin(core::f64::consts::PI * n as f64 / SEGMENT as f64).powi(2)
+            } else {
+                0.0
+            }
+        };
+        let at = |lag: i64| (0..SEGMENT as i64).map(|n| w(n) * w(n + lag)).sum::<f64>();
+        for lag in [0i64, 13, 64, 128, 200, 255, 300] {
+            let want = at(lag) / at(0);
+            let got = f64::from(hann_autocorrelation(lag as f32 / SEGMENT as f32));
+            assert!((got - want).abs() < 5e-3, "lag {lag}: {got} against {want}");
         }
     }
 

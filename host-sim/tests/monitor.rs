@@ -91,7 +91,7 @@ fn a_rail_without_short_waves_is_no_suspension_fault() {
 }
 
 /// Broken primary damper 2 (which the former bank never found): named,
-/// broken, within 500 m (measured: at 306 m, fraction 0.00), its broken
+/// broken, within 500 m (measured: at 307 m, fraction 0.00), its broken
 /// hypothesis first after 500 m by more than 100 nats over healthy and over
 /// every other element (measured 184, and 177 over spring 1's).
 #[test]
