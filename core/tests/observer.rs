@@ -772,3 +772,59 @@ fn observer_step_and_block_mean_match_a_fine_integration() {
         "block mean {mean} m/s², rows {row}"
     );
 }
+
+/// A stop (the speed under the observers' minimum) restarts the observers
+/// but keeps the suspension comparison's evidence: a tram stops every few
+/// hundred metres and findings take from 200 m to several km. A bias step
+/// (a reset: the data before it may have been bad) forgets it.
+#[test]
+fn a_stop_keeps_the_suspension_evidence_a_bias_step_does_not() {
+    use railmon_core::event::{EventKind, ResetReason};
+    use railmon_core::monitor::{Monitor, MonitorConfig, MonitorDesign};
+    let cfg = MonitorConfig::new(AALRT.params, 1000.0);
+    let design = MonitorDesign::new(&cfg).unwrap();
+    // 30 s at 11 m/s (bias warm-up, settling, two averages of 8.2 s), then
+    // a 5 s stop, then 5 s running again (restarting: not scored yet).
+    let stop = quiet_samples(40.0, |t, s| {
+        if (30.0..35.0).contains(&t) {
+            s.speed_m_s = 0.0;
+        }
+    });
+    let mut mon = Monitor::new(&design).unwrap();
+    let mut before = 0.0;
+    let mut stops = 0;
+    for s in &stop {
+        if s.time_s < 30.0 {
+            before = mon.suspension_scored_m();
+        }
+        mon.push(s);
+        while let Some(e) = mon.pop_event() {
+            if let EventKind::FilterReset { reason } = e.kind {
+                stops += usize::from(reason == ResetReason::SpeedRange);
+            }
+        }
+    }
+    assert!(before > 100.0, "scored {before} m before the stop");
+    assert_eq!(stops, 1);
+    assert!(
+        mon.suspension_scored_m() >= before,
+        "scored {} m after the stop, {before} m before",
+        mon.suspension_scored_m()
+    );
+    // The same run with a 2 m/s² bias step at 30 s instead.
+    let step = quiet_samples(40.0, |t, s| {
+        if t >= 30.0 {
+            s.accel_m_s2[2] += 2.0;
+        }
+    });
+    let mut mon = Monitor::new(&design).unwrap();
+    for s in &step {
+        mon.push(s);
+        while mon.pop_event().is_some() {}
+    }
+    assert!(
+        mon.suspension_scored_m() < before,
+        "scored {} m after the bias step",
+        mon.suspension_scored_m()
+    );
+}
