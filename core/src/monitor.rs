@@ -285,9 +285,6 @@ pub struct Estimate {
     pub floor_m_s2: [f32; FLOOR_POINTS],
     /// The healthy observer's innovation, when the block was measured.
     pub innovation: Option<Update>,
-    /// The block mean the observers were given, `[f_z − g, f_x]` (m/s²,
-    /// the bias in), when the block was measured.
-    pub measurement: Option<[f32; MEASUREMENTS]>,
     /// The estimate is past its settling time.
     pub settled: bool,
     /// The first estimate since the observers (re)started from the prior:
@@ -751,7 +748,6 @@ impl<'d> Monitor<'d> {
             rail_m: rail,
             floor_m_s2: floor,
             innovation: update,
-            measurement: y,
             settled,
             fresh: core::mem::take(&mut self.fresh),
         };

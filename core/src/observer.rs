@@ -933,9 +933,6 @@ pub const LAGS: usize = 3;
 
 /// Capacity of the [`RearInputs`] delay line, points.
 pub const REAR_CAPACITY: usize = 256;
-/// Points of a faulted hypothesis's own line for wheelset 2 (4.6 m at
-/// [`REAR_STEP_M`]: more than any light-rail bogie's wheelbase, 1.8–2.6 m).
-pub const BOGIE_LINE_CAPACITY: usize = 48;
 /// Spacing of the delay line, m.
 pub const REAR_STEP_M: f32 = 0.1;
 

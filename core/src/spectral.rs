@@ -182,16 +182,12 @@ impl SpectralDesign {
     ) -> Result<Self, SpectralError> {
         let positive = |v: f64| v.is_finite() && v > 0.0;
         let c = config;
-        let settings = [
-            c.window_m,
-            c.warmup_m + 1.0,
-            c.threshold,
-            c.isolation,
-            c.fault_fraction,
-        ];
+        let settings = [c.window_m, c.threshold, c.isolation, c.fault_fraction];
         if !(positive(rate_hz)
             && positive(noise_m_s2)
             && mount_x_m.is_finite()
+            && c.warmup_m.is_finite()
+            && c.warmup_m >= 0.0
             && settings.iter().all(|&v| positive(f64::from(v))))
         {
             return Err(SpectralError::Config);
@@ -199,10 +195,7 @@ impl SpectralDesign {
         let bin_hz = rate_hz / SEGMENT as f64;
         let mut wheel_response = [[[[0.0; 2]; POINTS]; WHEELS]; HYPOTHESES];
         for (h, by_wheel) in wheel_response.iter_mut().enumerate() {
-            let m = match suspension::hypothesis(h) {
-                Some((id, fraction)) => suspension::faulted(model, id, fraction),
-                None => model.clone(),
-            };
+            let m = suspension::hypothesis_model(model, h);
             for (w, points) in by_wheel.iter_mut().enumerate() {
                 for (p, g) in points.iter_mut().enumerate() {
                     let omega = 2.0 * core::f64::consts::PI * point_hz(p, bin_hz);
@@ -310,23 +303,26 @@ fn point_hz(p: usize, bin_hz: f64) -> f64 {
 /// 1978, §4: the window's three cosine terms, the Dirichlet kernel taken as
 /// a sinc, within 1e-4 of it for 256 points), ¼ at `δ = ±1`.
 fn hann_kernel() -> [f64; KERNEL] {
-    let mut k: [f64; KERNEL] = core::array::from_fn(|m| {
-        let delta = 0.5 * (m as f64 - KERNEL_HALF_BINS as f64);
-        let w = if delta == 0.0 {
-            0.5
-        } else if libm::fabs(libm::fabs(delta) - 1.0) < 1e-12 {
-            0.25
-        } else {
-            let px = core::f64::consts::PI * delta;
-            0.5 * libm::sin(px) / px / (1.0 - delta * delta)
-        };
-        w * w
-    });
+    let mut k: [f64; KERNEL] =
+        core::array::from_fn(|m| hann_power(0.5 * (m as f64 - KERNEL_HALF_BINS as f64)));
     let sum: f64 = k.iter().sum();
     for v in &mut k {
         *v /= sum;
     }
     k
+}
+
+/// `|W(δ)|²`, unnormalised, at `δ` bins off a bin (see [`hann_kernel`]).
+fn hann_power(delta: f64) -> f64 {
+    let w = if libm::fabs(delta) < 1e-12 {
+        0.5
+    } else if libm::fabs(libm::fabs(delta) - 1.0) < 1e-12 {
+        0.25
+    } else {
+        let px = core::f64::consts::PI * delta;
+        0.5 * libm::sin(px) / px / (1.0 - delta * delta)
+    };
+    w * w
 }
 
 /// The Hann window's autocorrelation at a lag of `x` window lengths,
@@ -673,24 +669,10 @@ mod tests {
         )
         .unwrap();
         let bin = 250.0 / SEGMENT as f64;
-        let power = |delta: f64| {
-            let w = if delta.abs() < 1e-9 {
-                0.5
-            } else if (delta.abs() - 1.0).abs() < 1e-9 {
-                0.25
-            } else {
-                let px = core::f64::consts::PI * delta;
-                0.5 * libm::sin(px) / px / (1.0 - delta * delta)
-            };
-            w * w
-        };
         let mut worst = 0.0f64;
         for (h, kmh) in [(0usize, 40.0), (4, 20.0), (7, 70.0), (0, 55.0)] {
             let speed = kmh / 3.6;
-            let model = match suspension::hypothesis(h) {
-                Some((id, f)) => suspension::faulted(&healthy, id, f),
-                None => healthy.clone(),
-            };
+            let model = suspension::hypothesis_model(&healthy, h);
             let got = d.response(h, speed as f32);
             for (i, &g) in got.iter().enumerate().step_by(3) {
                 let centre = (FIRST_BIN + i) as f64;
@@ -703,7 +685,7 @@ mod tests {
                     let shape = 1.0 / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
                         * prior.omega_s.powi(2)
                         / (o2 + prior.omega_s.powi(2));
-                    let k = power(delta);
+                    let k = hann_power(delta);
                     sum += k * r.abs().powi(2) * shape;
                     weight += k;
                 }

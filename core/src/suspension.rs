@@ -72,6 +72,14 @@ pub fn faulted(model: &Vertical6, id: ElementId, fraction: f32) -> Vertical6 {
     m
 }
 
+/// Hypothesis `h`'s model: `model` itself for the healthy one.
+pub fn hypothesis_model(model: &Vertical6, h: usize) -> Vertical6 {
+    match hypothesis(h) {
+        Some((id, fraction)) => faulted(model, id, fraction),
+        None => model.clone(),
+    }
+}
+
 /// A finding: the element and how much of it remains.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]

@@ -295,11 +295,12 @@ fn fraction_interpolation_finds_a_parabola_vertex() {
 
 #[test]
 fn rear_inputs_return_what_was_written_lag_metres_back() {
-    use railmon_core::observer::{RearInputs, BOGIE_LINE_CAPACITY};
+    use railmon_core::observer::RearInputs;
+    const SHORT: usize = 48;
     let mut r: RearInputs = RearInputs::new([2.5, 12.6, 15.1]);
-    // A faulted hypothesis's short line (wheelset 2 only): the same reading
-    // at its lag, wrapping its 48-point ring 90 times over the ramp.
-    let mut short = RearInputs::<BOGIE_LINE_CAPACITY>::new([2.5; 3]);
+    // A short line (the capacity is a parameter; 48 points, 4.6 m): the
+    // same reading at its lag, wrapping its ring 90 times over the ramp.
+    let mut short = RearInputs::<SHORT>::new([2.5; 3]);
     let v = 10.0f32;
     // A ramp w = 0.001 s: the delayed height is the ramp lag metres back.
     for k in 0..4000 {
@@ -311,10 +312,7 @@ fn rear_inputs_return_what_was_written_lag_metres_back() {
     let known = r.known(s_now, v);
     let bogie = short.first(s_now, v);
     assert!((bogie[0] - known[0]).abs() < 1e-6 && (bogie[1] - known[1]).abs() < 1e-9);
-    assert!(
-        !RearInputs::<BOGIE_LINE_CAPACITY>::fits([5.0; 3]),
-        "4.6 m is the limit"
-    );
+    assert!(!RearInputs::<SHORT>::fits([5.0; 3]), "4.6 m is the limit");
     for (i, lag) in [2.5f64, 12.6, 15.1].iter().enumerate() {
         let want = 0.001 * (s_now - lag);
         assert!(

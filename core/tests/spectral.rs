@@ -84,10 +84,7 @@ fn rail_psd(f_hz: f64, speed: f64, tilt: f64) -> f64 {
 /// the sensor's white noise. Returns each hypothesis's margin over healthy.
 fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<Finding>) {
     let healthy = vertical6(&AALRT.params).unwrap();
-    let model = match suspension::hypothesis(truth) {
-        Some((id, fraction)) => suspension::faulted(&healthy, id, fraction),
-        None => healthy.clone(),
-    };
+    let model = suspension::hypothesis_model(&healthy, truth);
     let speed = 40.0 / 3.6;
     let mut rng = seed;
     let mut uniform = move || {
@@ -107,15 +104,7 @@ fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<
             (omega, amplitude, 2.0 * std::f64::consts::PI * uniform())
         })
         .collect();
-    let design = SpectralDesign::new(
-        &healthy,
-        &ObserverConfig::DEFAULT,
-        MOUNT_X_M,
-        RATE_HZ,
-        NOISE,
-        &SpectralConfig::DEFAULT,
-    )
-    .unwrap();
+    let design = aalrt_design();
     let mut health = SpectralHealth::new();
     let mut first = None;
     let n = (600.0 / speed * RATE_HZ) as usize;
@@ -135,6 +124,20 @@ fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<
     }
     assert!(health.scored_m() > 500.0, "scored {} m", health.scored_m());
     (health.margins(), first)
+}
+
+/// The AALRT car's design, defaults, the ADXL355's noise.
+fn aalrt_design() -> SpectralDesign {
+    let healthy = vertical6(&AALRT.params).unwrap();
+    SpectralDesign::new(
+        &healthy,
+        &ObserverConfig::DEFAULT,
+        MOUNT_X_M,
+        RATE_HZ,
+        NOISE,
+        &SpectralConfig::DEFAULT,
+    )
+    .unwrap()
 }
 
 fn name(h: usize) -> String {
@@ -187,16 +190,7 @@ fn an_average_is_scored_one_hypothesis_per_sample() {
     // not all thirteen: the evidence moves HYPOTHESES samples after the
     // average's last segment.
     use railmon_core::spectral::{EPOCH_SEGMENTS, SEGMENT};
-    let healthy = vertical6(&AALRT.params).unwrap();
-    let design = SpectralDesign::new(
-        &healthy,
-        &ObserverConfig::DEFAULT,
-        MOUNT_X_M,
-        RATE_HZ,
-        NOISE,
-        &SpectralConfig::DEFAULT,
-    )
-    .unwrap();
+    let design = aalrt_design();
     let mut health = SpectralHealth::new();
     let dt = (1.0 / RATE_HZ) as f32;
     let z = |k: usize| 0.3 * (k as f32 * 0.37).sin() + 0.1 * (k as f32 * 1.91).cos();
