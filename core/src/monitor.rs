@@ -5,7 +5,7 @@
 //! Sample ─▶ sensor health ─▶ block average (1/D) ─┬─ observer ─┬─ rail under wheelset 1 ─▶ track quality
 //!                                                 │            ├─ carbody floor accel.   ─▶ comfort
 //!                                                 │            └─ own past estimates     ─▶ rail under bogie 2
-//!                                                 └─ vertical: periodograms ─▶ spectral comparison
+//!                                                 └─ z and x: periodograms ─▶ spectral comparison
 //!                                                      (13 hypotheses)      ─▶ suspension health
 //! ```
 //!
@@ -33,6 +33,7 @@ use crate::observer::{
     BIAS_Z, FLOOR_POINTS, KNOWN, MEASUREMENTS, STATES, W1, W1_RATE,
 };
 use crate::params::{Param, ParamError, VehicleParams};
+use crate::response::Mount;
 use crate::sample::Sample;
 use crate::sensor_health::{self, HealthEvent, SensorHealth, SensorHealthConfig};
 use crate::spectral::{SpectralConfig, SpectralDesign, SpectralError, SpectralHealth};
@@ -239,7 +240,11 @@ impl MonitorDesign {
         // comparison has no use for the observer's model-error floor: what
         // vertical6 misses is in every hypothesis alike).
         let noise = oc.noise_density * libm::sqrt(oc.noise_bandwidth_hz);
-        let spectral = SpectralDesign::new(&m, &oc, oc.mount_x_m, rate, noise, &config.suspension)
+        let mount = Mount {
+            x_m: oc.mount_x_m,
+            h_m: oc.mount_h_m,
+        };
+        let spectral = SpectralDesign::new(&m, &oc, mount, rate, noise, &config.suspension)
             .map_err(ConfigError::Suspension)?;
         let floor = observer::floor_rows(&m).map_err(ConfigError::Observer)?;
         let rear_lags_m = [
@@ -327,7 +332,44 @@ struct Block {
     count: u32,
     usable: u32,
     sum: [f32; MEASUREMENTS],
+    /// The bogie's tilt as the board reads it, `Σ f_x F` and `Σ F²` (see
+    /// [`Block::tilt`]).
+    tilt: [f32; 2],
     speed_sum: f32,
+}
+
+impl Block {
+    /// Adds one sample's measurements `y = [f_z − g, f_x]`, the biases
+    /// `bias = [b_z, b_x]` (the observer's) taken off, to the tilt's sums.
+    fn add_tilt(&mut self, y: &[f32; MEASUREMENTS], bias: [f32; MEASUREMENTS]) {
+        let vertical = y[0] + crate::GRAVITY as f32 - bias[0];
+        self.tilt[0] += (y[1] - bias[1]) * vertical;
+        self.tilt[1] += vertical * vertical;
+    }
+
+    /// The bogie's pitch `θ` over the block as `g θ`, m/s².
+    ///
+    /// The board's forward axis reads `f_x = a_x cos θ + F sin θ` with
+    /// `F = a_z + g` (`crate::response`, the simulator's sensor model):
+    /// besides `g θ` it takes up the fraction `θ` of the vertical
+    /// acceleration, which on a rough rail is a sizeable part of `g`, and
+    /// whose spectrum the linear model has not (a healthy car on FRA 4 at
+    /// 70 km/h looked like a broken spring 1 by 9000 nats). The vertical
+    /// axis reads `−a_x sin θ + F cos θ ≈ F`, so with `a_x = 0` (the board
+    /// at the bogie's height) `f_x ≈ θ F`; `θ` is its least-squares fit over
+    /// the block, `Σ f_x F / Σ F²`, which a sample with `F` near 0 (a bogie
+    /// falling away on a dip: the axis has lost its reference) cannot upset
+    /// as a per-sample ratio would. A board `h` below the centre keeps
+    /// `h θ̈ g/F` for `h θ̈`. `None` if the vertical reading's r.m.s. over the
+    /// block is under g/10.
+    fn tilt(&self, count: u32) -> Option<f32> {
+        let g = crate::GRAVITY as f32;
+        let [fit, power] = self.tilt;
+        let least = count as f32 * (0.1 * g) * (0.1 * g);
+        (power > least)
+            .then(|| g * fit / power)
+            .filter(|t| t.is_finite())
+    }
 }
 
 /// The monitor. Fixed size, no allocation; `push` has a bounded cost (the
@@ -365,6 +407,10 @@ pub struct Monitor<'d> {
     last_speed: Option<(f64, f32)>,
     /// The sensor checks had a bias step raised at the last sample.
     bias_step: bool,
+    /// The forward axis's bias as the tilt fit takes it off, m/s²: the
+    /// observer's until the suspension comparison has measured the leak
+    /// it leaves (see [`Monitor::tilt_bias`]).
+    tilt_bias: Option<f32>,
     /// Observer steps in a row without a usable measurement.
     blind_steps: u32,
     /// No estimate yet since the last (re)start.
@@ -409,6 +455,7 @@ impl<'d> Monitor<'d> {
             counters: Counters::default(),
             last_speed: None,
             bias_step: false,
+            tilt_bias: None,
             blind_steps: 0,
             fresh: true,
         };
@@ -589,6 +636,7 @@ impl<'d> Monitor<'d> {
     /// Adds one sample (or a missing one) to the block; runs an observer
     /// step when the block is full. Returns whether a step ran.
     fn accumulate(&mut self, t: f64, y: Option<[f32; MEASUREMENTS]>, speed: f32) -> bool {
+        let bias = [self.filter.filtered()[BIAS_Z], self.tilt_bias()];
         let b = &mut self.block;
         b.count += 1;
         if let Some(y) = y {
@@ -596,6 +644,7 @@ impl<'d> Monitor<'d> {
                 b.usable += 1;
                 b.sum[0] += y[0];
                 b.sum[1] += y[1];
+                b.add_tilt(&y, bias);
                 b.speed_sum += speed;
             }
         }
@@ -611,12 +660,30 @@ impl<'d> Monitor<'d> {
             speed
         };
         let y = measured.then(|| [block.sum[0] / n, block.sum[1] / n]);
+        let tilted = block.tilt(block.count).filter(|_| measured);
         // The state sits at the block's end (see `observer`'s measurement
         // rows): half a sample period after the last sample.
         let half = 0.5 / self.design.config.sample_rate_hz;
         let te = t + half;
         let se = self.distance_m + half * f64::from(speed);
-        self.observer_step(te, se, y, speed)
+        self.observer_step(te, se, y, tilted, speed)
+    }
+
+    /// The forward axis's bias the tilt fit takes off, m/s².
+    ///
+    /// The fit divides by the vertical reading `F = g + a_z`, so a bias
+    /// error `δ` leaves `δ g/F ≈ δ (1 − a_z/g + a_z²/g² …)`: a copy of the
+    /// vertical acceleration, `−(δ/g) a_z`, which the comparison measures
+    /// (above the forward bands, [`SpectralHealth::take_leak`]) and removes,
+    /// and its square, which it cannot and which spreads the vertical
+    /// spectrum over the forward one (the observer's bias, which wanders by
+    /// some 0.04 m/s² on FRA 4 at 70 km/h, gave a healthy car a broken
+    /// spring 1 by 400 nats). So each measured leak corrects the bias: a
+    /// grade or a tilted mounting does not leak (the fit divides it out),
+    /// only the sensor's own offset does.
+    fn tilt_bias(&self) -> f32 {
+        self.tilt_bias
+            .unwrap_or_else(|| self.filter.filtered()[BIAS_X])
     }
 
     fn reset(&mut self, t: f64, reason: ResetReason) {
@@ -648,6 +715,9 @@ impl<'d> Monitor<'d> {
         self.fresh = true;
         self.track.break_stretch();
         self.bias_unset = bias.is_none();
+        if bias.is_none() {
+            self.tilt_bias = None;
+        }
         self.bias_sum = [0.0; MEASUREMENTS];
         self.bias_count = 0;
         self.block = Block::default();
@@ -657,12 +727,14 @@ impl<'d> Monitor<'d> {
         self.emit(t, s, EventKind::FilterReset { reason });
     }
 
-    /// One observer step; whether it produced an estimate.
+    /// One observer step on the block means `y` (and the bogie's tilt,
+    /// `g θ`, for the suspension comparison); whether it produced an estimate.
     fn observer_step(
         &mut self,
         t: f64,
         s: f64,
         y: Option<[f32; MEASUREMENTS]>,
+        tilt: Option<f32>,
         speed: f32,
     ) -> bool {
         self.counters.observer_steps = self.counters.observer_steps.saturating_add(1);
@@ -761,10 +833,21 @@ impl<'d> Monitor<'d> {
             self.track_step(t, s, speed, rail);
         }
         self.comfort_step(t, s, &floor, settled);
-        // The vertical block mean to the suspension comparison, settled
-        // stretches only (an unsettled or unmeasured block ends its segment).
-        let z = y.filter(|_| settled).map(|y| y[0]);
-        if let Some(f) = self.suspension.push(&self.design.spectral, z, speed, dt) {
+        // The vertical block mean and the tilt to the suspension comparison,
+        // settled stretches only (an unsettled or unmeasured block ends its
+        // segment).
+        let channels = y
+            .zip(tilt)
+            .filter(|_| settled)
+            .map(|(y, tilt)| [y[0], tilt]);
+        let finding = self
+            .suspension
+            .push(&self.design.spectral, channels, speed, dt);
+        if let Some(c) = self.suspension.take_leak() {
+            // The leak `c z` is what a bias error δ leaves, c = −δ/g.
+            self.tilt_bias = Some(self.tilt_bias() - c * crate::GRAVITY as f32);
+        }
+        if let Some(f) = finding {
             self.emit(
                 t,
                 s,
@@ -855,5 +938,45 @@ impl<'d> Monitor<'d> {
             );
         }
         self.comfort_samples = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The tilt fit against the board's exact projection (`f_x = F sin θ`,
+    /// `f_z = F cos θ`): a bogie pitched by θ, its vertical acceleration
+    /// swinging by ±0.9 g within the block, biases on both axes. The fit is
+    /// `g tan θ`; the forward axis's plain mean carries `θ ā` besides.
+    #[test]
+    fn the_tilt_fit_divides_out_the_vertical_acceleration() {
+        let g = crate::GRAVITY as f32;
+        let (theta, bias) = (2e-3f32, [0.05f32, -0.2]);
+        let accels = [0.9 * g, -0.9 * g, 0.3 * g, -0.1 * g];
+        let mut block = Block::default();
+        let mut plain = 0.0;
+        for a in accels {
+            let f = g + a;
+            let y = [f * theta.cos() - g + bias[0], f * theta.sin() + bias[1]];
+            block.add_tilt(&y, bias);
+            plain += (y[1] - bias[1]) / accels.len() as f32;
+        }
+        let want = g * theta.tan();
+        let got = block.tilt(accels.len() as u32).unwrap();
+        assert!((got - want).abs() < 1e-4 * want, "{got} against {want}");
+        assert!((plain - want).abs() > 0.04 * want, "{plain} against {want}");
+    }
+
+    /// A block whose vertical axis reads nothing (a bogie in free fall)
+    /// has no tilt.
+    #[test]
+    fn a_block_without_gravity_has_no_tilt() {
+        let g = crate::GRAVITY as f32;
+        let mut block = Block::default();
+        for _ in 0..4 {
+            block.add_tilt(&[-g, 0.01], [0.0; MEASUREMENTS]);
+        }
+        assert_eq!(block.tilt(4), None);
     }
 }

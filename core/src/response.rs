@@ -107,27 +107,54 @@ pub fn coordinates_under<const N: usize, const W: usize, const S: usize>(
     Ok(core::array::from_fn(|i| Complex::new(x[i], x[N + i])))
 }
 
-/// The vertical acceleration of a point of bogie 1's frame `mount_x_m`
-/// ahead of its centre, `z̈_b + x_s θ̈_b` (the accelerometer's vertical axis,
-/// see [`crate::observer`]), per metre of rail under wheelset 1, m/s² per m.
-pub fn bogie_acceleration<const N: usize, const W: usize, const S: usize>(
+/// The channels an accelerometer on bogie 1's frame reads, per metre of
+/// rail under wheelset 1: `[vertical, forward]`, m/s² per m.
+///
+/// The board sits `mount_x_m` ahead of and `mount_h_m` below the bogie's
+/// centre (the observer's measurement rows, [`crate::observer`]; the
+/// projection in the simulator's sensor model): its vertical axis reads
+/// `z̈_b + x_s θ̈_b`, its forward axis `h_s θ̈_b + g θ_b` (a nose-up pitch
+/// tilts the axis against gravity), so per unit rail `−ω² (Z + x_s Θ)` and
+/// `(g − h_s ω²) Θ`. The forward axis sees the bogie's pitch itself, which
+/// the vertical one above a wheelset hardly does: the wheelsets' difference.
+pub type Channels = [Complex; CHANNELS];
+
+/// The sensor's channels used: vertical, forward.
+pub const CHANNELS: usize = 2;
+/// The vertical channel's index in [`Channels`].
+pub const VERTICAL: usize = 0;
+/// The forward channel's index in [`Channels`].
+pub const FORWARD: usize = 1;
+
+/// Where the board sits on bogie 1's frame, m.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Mount {
+    /// Ahead of the bogie's centre.
+    pub x_m: f64,
+    /// Below the bogie's centre.
+    pub h_m: f64,
+}
+
+/// The sensor's [`Channels`] at angular frequency `omega` (rad/s) and speed
+/// `speed` (m/s), every wheelset on the same rail.
+pub fn sensor_response<const N: usize, const W: usize, const S: usize>(
     model: &Model<N, W>,
-    mount_x_m: f64,
+    mount: Mount,
     omega: f64,
     speed: f64,
-) -> Result<Complex, ResponseError> {
+) -> Result<Channels, ResponseError> {
     let q = coordinates::<N, W, S>(model, omega, speed)?;
-    sensor(model, mount_x_m, omega, &q)
+    sensor(model, mount, omega, &q)
 }
 
 /// The same per metre of rail under wheelset `wheel` (0-based) alone: the
 /// speed-free part, `H = Σ_w G_w e^{−iω d_w / v}`.
-pub fn wheelset_bogie_acceleration<const N: usize, const W: usize, const S: usize>(
+pub fn wheelset_sensor_response<const N: usize, const W: usize, const S: usize>(
     model: &Model<N, W>,
-    mount_x_m: f64,
+    mount: Mount,
     omega: f64,
     wheel: usize,
-) -> Result<Complex, ResponseError> {
+) -> Result<Channels, ResponseError> {
     if wheel >= W {
         return Err(ResponseError::Input);
     }
@@ -139,20 +166,24 @@ pub fn wheelset_bogie_acceleration<const N: usize, const W: usize, const S: usiz
         }
     });
     let q = coordinates_under::<N, W, S>(model, omega, &rails)?;
-    sensor(model, mount_x_m, omega, &q)
+    sensor(model, mount, omega, &q)
 }
 
 fn sensor<const N: usize, const W: usize>(
     model: &Model<N, W>,
-    mount_x_m: f64,
+    mount: Mount,
     omega: f64,
     q: &[Complex; N],
-) -> Result<Complex, ResponseError> {
+) -> Result<Channels, ResponseError> {
     let z = model
         .index_of(Coord::BogieZ(1))
         .ok_or(ResponseError::Coordinate)?;
     let pitch = model
         .index_of(Coord::BogiePitch(1))
         .ok_or(ResponseError::Coordinate)?;
-    Ok((q[z] + q[pitch].scale(mount_x_m)).scale(-omega * omega))
+    let w2 = omega * omega;
+    Ok([
+        (q[z] + q[pitch].scale(mount.x_m)).scale(-w2),
+        q[pitch].scale(crate::GRAVITY - mount.h_m * w2),
+    ])
 }

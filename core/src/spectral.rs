@@ -1,5 +1,5 @@
-//! Suspension health from the shape of bogie 1's vertical spectrum, with the
-//! rail's spectrum left free.
+//! Suspension health from the shape of the spectra bogie 1's sensor reads,
+//! with the rail's spectrum left free.
 //!
 //! A bank of Kalman filters, one per hypothesis ([`crate::suspension`]),
 //! scored by their innovations, which railmon used before, has a likelihood
@@ -11,25 +11,29 @@
 //! Here each hypothesis `h` is scored by Whittle's frequency-domain
 //! likelihood (Whittle, "The analysis of multiple stationary time series",
 //! J. R. Stat. Soc. B 15, 1953; Brockwell & Davis, *Time Series: Theory and
-//! Methods*, 1991, §10.8) of the periodogram `I_k` of the sensor's vertical
-//! acceleration,
+//! Methods*, 1991, §10.8 and ch. 11) of the averaged periodogram matrix `Ī_k` of two
+//! channels, the vertical acceleration `z` and the bogie's tilt `x = g θ`
+//! (the forward axis, see [`crate::monitor`]),
 //!
 //! ```text
-//! ℓ_h = −n Σ_k [ln P_hk + Ī_k / P_hk],   P_hk = a_b R_hk + N,
-//! R_hk = |H_h(f_k)|² S(f_k)      (response × the prior's rail spectrum, in time)
+//! ℓ_h = −n Σ_k [ln det P_hk + tr(P_hk⁻¹ Ī_k)],   P_hk = a_b R_hk + N I,
+//! R_hk = H_h(f_k) H_h(f_k)^H S(f_k)   (response × the prior's rail spectrum)
 //! ```
 //!
-//! with `n` periodograms averaged into `Ī`, `N` the sensor's noise, and the
-//! rail's level `a_b` left free in each band `b` of [`BAND_BINS`] bins and
-//! put in at its maximum-likelihood value (a profile likelihood; the
-//! moment estimate `mean (Ī − N)/R` when noise is small). A band's level
-//! then cancels between hypotheses: only the shape of each response inside
-//! a band counts, the comb that bogie 1's two wheelsets make (spacing
-//! `v/2a`, [`crate::response`]) and the bogie modes' peaks. A study of the
-//! idea (empirical responses, z alone, 500 m at 40 km/h) ranks healthy
-//! first on healthy rides whatever the rail's short waves and names broken
-//! damper 1, spring 1, spring 2 and a 50 % damper 1
-//! (`scripts/study_spectral_suspension.py`).
+//! with `n` periodograms averaged, `N` the sensor's noise, and the rail's
+//! level `a_b` left free in each band `b` of [`BAND_BINS`] bins (the
+//! vertical channel's moment estimate, see [`profile_log_likelihood`]). A
+//! band's level then cancels between hypotheses: only the shape of each
+//! response inside a band counts, the comb that bogie 1's two wheelsets
+//! make (spacing `v/2a`, [`crate::response`]), the bogie modes' peaks, and
+//! how the tilt goes with the vertical motion. The tilt is what tells the
+//! rear wheelset's elements apart: above wheelset 1 the vertical axis
+//! follows wheelset 1 whatever spring 2 does, while the bogie's pitch is
+//! the wheelsets' difference (a comb with zeros at `n v/2a` on a healthy
+//! bogie, none with spring 2 broken). It is scored in the lowest
+//! [`FORWARD_BANDS`], where the pitch is the forward axis's main reading,
+//! after the part of it that is a copy of the vertical channel (a bias or
+//! tilt error) is taken off ([`remove_vertical_leak`]).
 //!
 //! The periodograms are of [`SEGMENT`] observer-rate samples (block means,
 //! Hann window, the mean removed); `n` up to [`EPOCH_SEGMENTS`] of them at
@@ -38,19 +42,20 @@
 //! window's kernel, so `R` is too (sampled at half-bin steps).
 //!
 //! The design keeps, per hypothesis, each wheelset's own response `G_hw(f)`
-//! (speed-free, f32) at [`POINTS`] frequencies; at a speed `v` the runtime
-//! sums them with their delays, `H_h = Σ_w G_hw e^{−iω d_w / v}`: 13 × 4 ×
-//! 127 complex numbers, 53 kB.
+//! of both channels (speed-free, f32) at [`POINTS`] frequencies; at a speed
+//! `v` the runtime sums them with their delays, `H_h = Σ_w G_hw e^{−iω d_w
+//! / v}`: 13 × 4 × 127 × 2 complex numbers, 106 kB.
 //!
 //! Decisions: evidence forgotten over a distance, a threshold over healthy,
 //! isolation from the other elements, the fraction interpolated through the
 //! element's three likelihoods ([`crate::suspension::interpolate_fraction`]).
 //! The monitor feeds it each settled, measured block mean of the vertical
-//! axis and raises its findings as `suspension_fault` events.
+//! axis and of the tilt, and raises its findings as `suspension_fault`
+//! events.
 
 use crate::model::Vertical6;
 use crate::observer::ObserverConfig;
-use crate::response::{wheelset_bogie_acceleration, ResponseError};
+use crate::response::{wheelset_sensor_response, Mount, ResponseError, CHANNELS};
 use crate::suspension::{self, Finding, ELEMENTS, FRACTIONS, HYPOTHESES};
 
 /// Observer-rate samples per periodogram (1.024 s at 250 Hz).
@@ -148,8 +153,9 @@ impl core::error::Error for SpectralError {}
 #[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::spectral))]
 pub struct SpectralDesign {
     /// `G_hwp`: hypothesis `h`'s sensor response to a unit rail under
-    /// wheelset `w` alone at point `p`, `[re, im]`, m/s² per m.
-    pub wheel_response: [[[[f32; 2]; POINTS]; WHEELS]; HYPOTHESES],
+    /// wheelset `w` alone at point `p`, `[re, im]` of the vertical then the
+    /// forward channel ([`crate::response::Channels`]), m/s² per m.
+    pub wheel_response: [[[[f32; 2 * CHANNELS]; POINTS]; WHEELS]; HYPOTHESES],
     /// Each wheelset's distance behind wheelset 1, m.
     pub lags_m: [f32; WHEELS],
     /// The prior's `Ω_r`, `Ω_c`, `Ω_s`, rad/m.
@@ -169,13 +175,13 @@ pub struct SpectralDesign {
 
 impl SpectralDesign {
     /// The hypotheses on `model` (see [`suspension::hypothesis`]),
-    /// the rail prior's shape from `prior`, the sensor `mount_x_m` ahead of
-    /// bogie 1's centre, samples at `rate_hz` with white noise of
-    /// `noise_m_s2` r.m.s. each.
+    /// the rail prior's shape from `prior`, the sensor at `mount` on
+    /// bogie 1's frame, samples at `rate_hz` with white noise of
+    /// `noise_m_s2` r.m.s. on each axis.
     pub fn new(
         model: &Vertical6,
         prior: &ObserverConfig,
-        mount_x_m: f64,
+        mount: Mount,
         rate_hz: f64,
         noise_m_s2: f64,
         config: &SpectralConfig,
@@ -185,7 +191,8 @@ impl SpectralDesign {
         let settings = [c.window_m, c.threshold, c.isolation, c.fault_fraction];
         if !(positive(rate_hz)
             && positive(noise_m_s2)
-            && mount_x_m.is_finite()
+            && mount.x_m.is_finite()
+            && mount.h_m.is_finite()
             && c.warmup_m.is_finite()
             && c.warmup_m >= 0.0
             && settings.iter().all(|&v| positive(f64::from(v))))
@@ -193,15 +200,15 @@ impl SpectralDesign {
             return Err(SpectralError::Config);
         }
         let bin_hz = rate_hz / SEGMENT as f64;
-        let mut wheel_response = [[[[0.0; 2]; POINTS]; WHEELS]; HYPOTHESES];
+        let mut wheel_response = [[[[0.0; 2 * CHANNELS]; POINTS]; WHEELS]; HYPOTHESES];
         for (h, by_wheel) in wheel_response.iter_mut().enumerate() {
             let m = suspension::hypothesis_model(model, h);
             for (w, points) in by_wheel.iter_mut().enumerate() {
                 for (p, g) in points.iter_mut().enumerate() {
                     let omega = 2.0 * core::f64::consts::PI * point_hz(p, bin_hz);
-                    let r = wheelset_bogie_acceleration::<6, 4, 12>(&m, mount_x_m, omega, w)
+                    let [z, x] = wheelset_sensor_response::<6, 4, 12>(&m, mount, omega, w)
                         .map_err(SpectralError::Response)?;
-                    *g = [r.re as f32, r.im as f32];
+                    *g = [z.re, z.im, x.re, x.im].map(|v| v as f32);
                 }
             }
         }
@@ -226,11 +233,13 @@ impl SpectralDesign {
     }
 
     /// `R_hk` of hypothesis `h` at `speed` (m/s): its response times the
-    /// prior rail's spectrum in time, smoothed by the window's kernel (f32:
-    /// 8 sine-cosine pairs, about 6000 multiply-adds). The delays' phasors
-    /// step from point to point by a fixed rotation (the points are evenly
-    /// spaced): 127 steps lose about 1e-5 of unit length in f32.
-    fn response(&self, h: usize, speed: f32) -> [f32; BINS] {
+    /// prior rail's spectrum in time, smoothed by the window's kernel, as the
+    /// 2×2 spectral matrix of the two channels, `[zz, xx, Re zx, Im zx]`
+    /// (`zx = E[Z X*]`; f32: 8 sine-cosine pairs, about 12 000
+    /// multiply-adds). The delays' phasors step from point to point by a
+    /// fixed rotation (the points are evenly spaced): 127 steps lose about
+    /// 1e-5 of unit length in f32.
+    fn response(&self, h: usize, speed: f32) -> [Spectrum; BINS] {
         let by_wheel = &self.wheel_response[h];
         let half_bin = core::f32::consts::PI * self.bin_hz;
         let omega0 = 2.0 * core::f32::consts::PI * point_hz(0, f64::from(self.bin_hz)) as f32;
@@ -249,36 +258,43 @@ impl SpectralDesign {
         // kernel averages it to the window's autocorrelation at the lag
         // (Priestley, *Spectral Analysis and Time Series*, 1981, §6.2.3),
         // nothing once the lag passes a segment (under about 41 km/h).
-        let mut within = [0.0f32; POINTS];
-        let mut cross = [0.0f32; POINTS];
+        let mut within = [[0.0f32; 4]; POINTS];
+        let mut cross = [[0.0f32; 4]; POINTS];
         for p in 0..POINTS {
             let omega = omega0 + p as f32 * half_bin;
-            let mut a = [(0.0f32, 0.0f32); WHEELS];
-            for (w, (g, aw)) in by_wheel.iter().zip(a.iter_mut()).enumerate() {
+            // Each bogie's two channels: [z re, z im, x re, x im].
+            let (mut front, mut rear) = ([0.0f32; 4], [0.0f32; 4]);
+            for (w, g) in by_wheel.iter().enumerate() {
                 let (cos, sin) = phasor[w];
-                let [gr, gi] = g[p];
-                *aw = (gr * cos - gi * sin, gr * sin + gi * cos);
+                let g = g[p];
+                let bogie = if w < 2 { &mut front } else { &mut rear };
+                for c in 0..CHANNELS {
+                    let (gr, gi) = (g[2 * c], g[2 * c + 1]);
+                    bogie[2 * c] += gr * cos - gi * sin;
+                    bogie[2 * c + 1] += gr * sin + gi * cos;
+                }
                 let (sc, ss) = step[w];
                 phasor[w] = (cos * sc - sin * ss, cos * ss + sin * sc);
             }
-            let front = (a[0].0 + a[1].0, a[0].1 + a[1].1);
-            let rear = (a[2].0 + a[3].0, a[2].1 + a[3].1);
             let rail = self.rail_spectrum(omega / speed);
-            within[p] =
-                (front.0 * front.0 + front.1 * front.1 + rear.0 * rear.0 + rear.1 * rear.1) * rail;
-            cross[p] = 2.0 * (front.0 * rear.0 + front.1 * rear.1) * rail;
+            let (ff, rr) = (outer(&front, &front), outer(&rear, &rear));
+            let (fr, rf) = (outer(&front, &rear), outer(&rear, &front));
+            within[p] = core::array::from_fn(|e| (ff[e] + rr[e]) * rail);
+            cross[p] = core::array::from_fn(|e| (fr[e] + rf[e]) * rail);
         }
         let spacing = 0.5 * (self.lags_m[2] + self.lags_m[3] - self.lags_m[0] - self.lags_m[1]);
         let segment_s = SEGMENT as f32 / self.rate_hz;
         let rho = hann_autocorrelation(spacing / speed / segment_s);
         core::array::from_fn(|i| {
-            let smoothed: f32 = self
-                .kernel
-                .iter()
-                .enumerate()
-                .map(|(m, k)| k * within[2 * i + m])
-                .sum();
-            smoothed + rho * cross[2 * i + KERNEL_HALF_BINS]
+            core::array::from_fn(|e| {
+                let smoothed: f32 = self
+                    .kernel
+                    .iter()
+                    .enumerate()
+                    .map(|(m, k)| k * within[2 * i + m][e])
+                    .sum();
+                smoothed + rho * cross[2 * i + KERNEL_HALF_BINS][e]
+            })
         })
     }
 
@@ -290,6 +306,19 @@ impl SpectralDesign {
         let o2 = omega * omega;
         1.0 / ((o2 + r * r) * (o2 + c * c)) * (s * s) / (o2 + s * s)
     }
+}
+
+/// A 2×2 spectral matrix of the vertical (`z`) and forward (`x`)
+/// channels, `[zz, xx, Re zx, Im zx]`, `zx = E[Z X*]`, (m/s²)²/Hz.
+pub type Spectrum = [f32; 4];
+
+/// `a b^H` of two channel pairs `[z re, z im, x re, x im]`, as a
+/// [`Spectrum`] (its diagonal's real part: `a b^H + b a^H` sums to the
+/// Hermitian part).
+fn outer(a: &[f32; 4], b: &[f32; 4]) -> Spectrum {
+    let re = |p: usize, q: usize| a[p] * b[q] + a[p + 1] * b[q + 1];
+    let im = |p: usize, q: usize| a[p + 1] * b[q] - a[p] * b[q + 1];
+    [re(0, 0), re(2, 2), re(0, 2), im(0, 2)]
 }
 
 /// Frequency of response point `p`, Hz.
@@ -341,32 +370,33 @@ fn hann_autocorrelation(x: f32) -> f32 {
 /// the hypotheses on them and decides.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpectralHealth {
-    buffer: [f32; SEGMENT],
+    /// Each channel's samples of the segment being gathered.
+    buffer: [[f32; SEGMENT]; CHANNELS],
     fill: usize,
     segment_speed: f32,
     segment_run_m: f32,
     /// The segment's lowest and highest speed, m/s.
     segment_range: (f32, f32),
-    epoch: [f32; BINS],
+    epoch: [Spectrum; BINS],
     epoch_segments: u16,
     epoch_speed: f32,
     epoch_run_m: f32,
     /// The average's lowest and highest segment speed, m/s.
     epoch_range: (f32, f32),
-    responses: [[f32; BINS]; HYPOTHESES],
-    /// The speed each hypothesis's `responses` are for (NaN: none yet).
-    response_speed: [f32; HYPOTHESES],
     evidence: [f32; HYPOTHESES],
     scored_m: f32,
     reported: Option<Finding>,
     scoring: Option<Scoring>,
+    /// The last average's leak of the vertical channel into the forward
+    /// one, not yet taken (see [`remove_vertical_leak`]).
+    leak: Option<f32>,
 }
 
 /// An average being scored, one hypothesis per sample (a board's sample
 /// period could not hold all thirteen with the periodogram).
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Scoring {
-    mean: [f32; BINS],
+    mean: [Spectrum; BINS],
     segments: f32,
     speed: f32,
     run_m: f32,
@@ -383,22 +413,21 @@ impl Default for SpectralHealth {
 impl SpectralHealth {
     pub const fn new() -> Self {
         Self {
-            buffer: [0.0; SEGMENT],
+            buffer: [[0.0; SEGMENT]; CHANNELS],
             fill: 0,
             segment_speed: 0.0,
             segment_run_m: 0.0,
             segment_range: (f32::INFINITY, f32::NEG_INFINITY),
-            epoch: [0.0; BINS],
+            epoch: [[0.0; 4]; BINS],
             epoch_segments: 0,
             epoch_speed: 0.0,
             epoch_run_m: 0.0,
             epoch_range: (f32::INFINITY, f32::NEG_INFINITY),
-            responses: [[0.0; BINS]; HYPOTHESES],
-            response_speed: [f32::NAN; HYPOTHESES],
             evidence: [0.0; HYPOTHESES],
             scored_m: 0.0,
             reported: None,
             scoring: None,
+            leak: None,
         }
     }
 
@@ -417,8 +446,9 @@ impl SpectralHealth {
         self.fill = 0;
     }
 
-    /// One observer-rate sample of the vertical acceleration (m/s², `None`
-    /// when the block was not measured: the segment is dropped) at `speed`
+    /// One observer-rate sample of the vertical and forward channels (m/s²,
+    /// `[z, x]` as the observer's measurements; `None` when the block was
+    /// not measured: the segment is dropped) at `speed`
     /// (m/s), `dt` s after the last. Returns a new finding to report: a
     /// first fault, another element, or a fraction that moved by more than
     /// 0.2 from the last report. Bounded cost: a 256-point FFT at a
@@ -426,26 +456,26 @@ impl SpectralHealth {
     pub fn push(
         &mut self,
         design: &SpectralDesign,
-        z: Option<f32>,
+        y: Option<[f32; CHANNELS]>,
         speed: f32,
         dt: f32,
     ) -> Option<Finding> {
         // (Both cannot find at once: an average ends 256 pushes after the
         // last, and its scoring takes HYPOTHESES of them.)
         let scored = self.score_next(design);
-        let added = self.add_sample(design, z, speed, dt);
+        let added = self.add_sample(design, y, speed, dt);
         scored.or(added)
     }
 
     fn add_sample(
         &mut self,
         design: &SpectralDesign,
-        z: Option<f32>,
+        y: Option<[f32; CHANNELS]>,
         speed: f32,
         dt: f32,
     ) -> Option<Finding> {
         let usable = speed.is_finite() && speed > 0.0 && dt.is_finite() && dt > 0.0;
-        let Some(z) = z.filter(|z| z.is_finite() && usable) else {
+        let Some(y) = y.filter(|y| y.iter().all(|v| v.is_finite()) && usable) else {
             self.fill = 0;
             return None;
         };
@@ -454,7 +484,9 @@ impl SpectralHealth {
             self.segment_run_m = 0.0;
             self.segment_range = (speed, speed);
         }
-        self.buffer[self.fill] = z;
+        for (b, v) in self.buffer.iter_mut().zip(y) {
+            b[self.fill] = v;
+        }
         self.segment_speed += speed;
         self.segment_run_m += speed * dt;
         let (lo, hi) = self.segment_range;
@@ -479,22 +511,21 @@ impl SpectralHealth {
         if self.epoch_segments > 0 && ehi.max(speed) - elo.min(speed) > SPEED_TOLERANCE * speed {
             finding = self.end_epoch(design);
         }
-        let mean = self.buffer.iter().sum::<f32>() / SEGMENT as f32;
-        let mut x = [0.0f32; SEGMENT];
-        let mut power = 0.0;
-        for ((xi, &z), &w) in x.iter_mut().zip(&self.buffer).zip(&design.window) {
-            *xi = (z - mean) * w;
-            power += w * w;
-        }
-        let spectrum = microfft::real::rfft_256(&mut x);
-        // One-sided density: 2 |X_k|² / (fs Σ w²).
+        let power: f32 = design.window.iter().map(|w| w * w).sum();
+        // One-sided density: 2 X_k Y_k* / (fs Σ w²).
         let scale = 2.0 / (design.rate_hz * power);
-        for (e, c) in self
-            .epoch
-            .iter_mut()
-            .zip(&spectrum[FIRST_BIN..FIRST_BIN + BINS])
-        {
-            *e += scale * (c.re * c.re + c.im * c.im);
+        // (In place: the segment is done with.)
+        let [z, x] = &mut self.buffer;
+        let (z, x) = (
+            windowed_spectrum(z, &design.window),
+            windowed_spectrum(x, &design.window),
+        );
+        let bins = FIRST_BIN..FIRST_BIN + BINS;
+        for ((e, z), x) in self.epoch.iter_mut().zip(&z[bins.clone()]).zip(&x[bins]) {
+            e[0] += scale * (z.re * z.re + z.im * z.im);
+            e[1] += scale * (x.re * x.re + x.im * x.im);
+            e[2] += scale * (z.re * x.re + z.im * x.im);
+            e[3] += scale * (z.im * x.re - z.re * x.im);
         }
         let n = f32::from(self.epoch_segments);
         self.epoch_speed = (self.epoch_speed * n + speed) / (n + 1.0);
@@ -517,15 +548,17 @@ impl SpectralHealth {
             finding = self.score_next(design).or(finding);
         }
         let n = f32::from(self.epoch_segments);
+        let mut mean = self.epoch.map(|e| e.map(|v| v / n));
+        self.leak = remove_vertical_leak(&mut mean).or(self.leak);
         self.scoring = Some(Scoring {
-            mean: core::array::from_fn(|k| self.epoch[k] / n),
+            mean,
             segments: n,
             speed: self.epoch_speed,
             run_m: self.epoch_run_m,
             likelihood: [0.0; HYPOTHESES],
             next: 0,
         });
-        self.epoch = [0.0; BINS];
+        self.epoch = [[0.0; 4]; BINS];
         self.epoch_segments = 0;
         self.epoch_speed = 0.0;
         self.epoch_run_m = 0.0;
@@ -536,22 +569,18 @@ impl SpectralHealth {
     /// Scores the next hypothesis on the average being scored; after the
     /// last, adds the evidence and decides.
     fn score_next(&mut self, design: &SpectralDesign) -> Option<Finding> {
-        let mut sc = self.scoring?;
+        let sc = self.scoring.as_mut()?;
         let h = sc.next;
-        // (NaN before the first: computed then.)
-        let cached = self.response_speed[h];
-        if libm::fabsf(sc.speed - cached) > 0.002 * sc.speed || cached.is_nan() {
-            self.responses[h] = design.response(h, sc.speed);
-            self.response_speed[h] = sc.speed;
-        }
+        // Computed afresh for each average: kept for all thirteen they
+        // would take 12 kB of a board's RAM to save it this once an average.
+        let response = design.response(h, sc.speed);
         sc.likelihood[h] =
-            sc.segments * profile_log_likelihood(&sc.mean, &self.responses[h], design.noise_psd);
+            sc.segments * profile_log_likelihood(&sc.mean, &response, design.noise_psd);
         sc.next += 1;
         if sc.next < HYPOTHESES {
-            self.scoring = Some(sc);
             return None;
         }
-        self.scoring = None;
+        let sc = self.scoring.take()?;
         if !sc.likelihood.iter().all(|l| l.is_finite()) {
             // One hypothesis left out would shift every margin: none counts.
             return None;
@@ -610,35 +639,114 @@ impl SpectralHealth {
         self.scored_m
     }
 
+    /// The leak `c` of the vertical channel into the forward one that the
+    /// last average measured (`x = … + c z`), once: the board's tilt fit
+    /// corrects its bias by it ([`crate::monitor`]).
+    pub fn take_leak(&mut self) -> Option<f32> {
+        self.leak.take()
+    }
+
     /// The last finding reported.
     pub fn reported(&self) -> Option<Finding> {
         self.reported
     }
 }
 
-/// One periodogram's Whittle log-likelihood under `response`, the rail's
-/// level free in each band (the moment estimate `mean (I − N)/R`, each
-/// bin's `I − N` floored at `I/1000`: the maximum-likelihood value when the
-/// noise is small), without the constant.
+/// The DFT of one channel's segment, its mean removed and the window
+/// applied (in place; the bins from 0 to `SEGMENT / 2`, Nyquist's packed
+/// into bin 0's imaginary part by `microfft`).
+fn windowed_spectrum<'a>(
+    x: &'a mut [f32; SEGMENT],
+    window: &[f32; SEGMENT],
+) -> &'a mut [microfft::Complex32; SEGMENT / 2] {
+    let mean = x.iter().sum::<f32>() / SEGMENT as f32;
+    for (v, &w) in x.iter_mut().zip(window) {
+        *v = (*v - mean) * w;
+    }
+    microfft::real::rfft_256(x)
+}
+
+/// Bands in which the forward channel is scored (to bin 17, 16.6 Hz at
+/// 250 Hz): the bogie's pitch follows its wheelsets' difference there
+/// (what tells spring 2 from spring 1 and healthy), and `g θ` is the
+/// forward axis's main reading. Above, the pitch is small and what the
+/// tilt fit leaves of the vertical acceleration (a bias error `δ` leaks as
+/// `δ a_z / g`) would be scored as the bogie's.
+pub const FORWARD_BANDS: usize = 4;
+
+/// Takes off the forward channel what is a fixed multiple `c` of the
+/// vertical one: a board tilted by `θ₀` (a grade, its mounting, an error in
+/// the forward axis's bias, which the tilt fit divides by the vertical
+/// reading) reads `θ₀ a_z` besides the bogie's pitch. `c` is the forward
+/// channel's least-squares fit on the vertical one above the forward bands,
+/// `Σ Re I_zx / Σ I_zz`, where the pitch is a thousandth of the leak's
+/// (healthy AALRT at 70 km/h on FRA 4: a leak of `2.5e-3 z` made a broken
+/// spring 1 by 1700 nats in 1.3 km); in the forward bands `X − cZ`:
+/// `I_xx − 2c Re I_zx + c² I_zz`, `I_zx − c I_zz`.
+fn remove_vertical_leak(mean: &mut [Spectrum; BINS]) -> Option<f32> {
+    let above = &mean[FORWARD_BANDS * BAND_BINS..];
+    let cross: f32 = above.iter().map(|i| i[2]).sum();
+    let power: f32 = above.iter().map(|i| i[0]).sum();
+    let c = cross / power;
+    if !c.is_finite() {
+        return None;
+    }
+    for i in &mut mean[..FORWARD_BANDS * BAND_BINS] {
+        let [zz, xx, re, im] = *i;
+        *i = [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
+    }
+    Some(c)
+}
+
+/// The model's relative error in each channel's response, as a variance
+/// added to the diagonal of the expected spectral matrix: the two channels
+/// then never look more coherent than `1 / (1 + MODEL_ERROR)`. Without it
+/// the predicted matrix is nearly of rank one (one rail drives both
+/// channels), and the few per cent by which a vehicle's parameters differ
+/// from the design's put its residual against the sensor's noise alone.
+pub const MODEL_ERROR: f32 = 0.02;
+
+/// One averaged periodogram matrix's Whittle log-likelihood under
+/// `response` (both [`Spectrum`]s per bin), without the constant,
+///
+/// ```text
+/// ℓ = −Σ_k [ln det P_k + tr(P_k⁻¹ Ī_k)],  P_k = a_b R'_k + N I,
+/// R'_k = R_k + MODEL_ERROR · diag R_k,
+/// ```
+///
+/// the rail's level `a_b` free in each band and put in at the vertical
+/// channel's moment estimate `mean (Ī_zz − N)/R'_zz` (each bin's `Ī_zz − N`
+/// floored at `Ī_zz/1000`): the maximum-likelihood value when the noise is
+/// small (the vertical channel is by far the stronger).
 pub fn profile_log_likelihood(
-    periodogram: &[f32; BINS],
-    response: &[f32; BINS],
+    periodogram: &[Spectrum; BINS],
+    response: &[Spectrum; BINS],
     noise: f32,
 ) -> f32 {
     let mut total = 0.0;
-    for (i, r) in periodogram
+    let diagonal = 1.0 + MODEL_ERROR;
+    for (band, (i, r)) in periodogram
         .chunks_exact(BAND_BINS)
         .zip(response.chunks_exact(BAND_BINS))
+        .enumerate()
     {
         let level = i
             .iter()
             .zip(r)
-            .map(|(&i, &r)| (i - noise).max(1e-3 * i) / r)
+            .map(|(i, r)| (i[0] - noise).max(1e-3 * i[0]) / (diagonal * r[0]))
             .sum::<f32>()
             / BAND_BINS as f32;
-        for (&i, &r) in i.iter().zip(r) {
-            let p = level * r + noise;
-            total -= libm::logf(p) + i / p;
+        for (i, r) in i.iter().zip(r) {
+            let zz = level * diagonal * r[0] + noise;
+            if band >= FORWARD_BANDS {
+                total -= libm::logf(zz) + i[0] / zz;
+                continue;
+            }
+            let xx = level * diagonal * r[1] + noise;
+            let (zx_re, zx_im) = (level * r[2], level * r[3]);
+            let det = zz * xx - zx_re * zx_re - zx_im * zx_im;
+            let trace = (xx * i[0] + zz * i[1] - 2.0 * (zx_re * i[2] + zx_im * i[3])) / det;
+            total -= libm::logf(det) + trace;
         }
     }
     total
@@ -649,12 +757,18 @@ mod tests {
     use super::*;
     use crate::model::vertical6;
     use crate::presets::AALRT;
-    use crate::response::bogie_acceleration;
+    use crate::response::sensor_response;
 
-    /// The runtime's f32 responses (per-wheelset tables, rotated phasors,
-    /// half-bin kernel, the bogies' cross term by the window's lag) against
-    /// the expected periodogram integrated finely: `Σ |W(ν − f_k)|² |H(ν)|²
-    /// S(ν)` over 1/16-bin steps, ±8 bins, `H` the f64 joint solve.
+    const MOUNT: Mount = Mount {
+        x_m: 0.95,
+        h_m: 0.1,
+    };
+
+    /// The runtime's f32 spectral matrices (per-wheelset tables, rotated
+    /// phasors, half-bin kernel, the bogies' cross term by the window's lag)
+    /// against the expected periodogram integrated finely: `Σ |W(ν − f_k)|²
+    /// H(ν) H(ν)^H S(ν)` over 1/16-bin steps, ±8 bins, `H` the f64 joint
+    /// solve of both channels.
     #[test]
     fn runtime_responses_match_the_expected_periodogram() {
         let healthy = vertical6(&AALRT.params).unwrap();
@@ -662,7 +776,7 @@ mod tests {
         let d = SpectralDesign::new(
             &healthy,
             &prior,
-            0.95,
+            MOUNT,
             250.0,
             2.7e-3,
             &SpectralConfig::DEFAULT,
@@ -674,31 +788,83 @@ mod tests {
             let speed = kmh / 3.6;
             let model = suspension::hypothesis_model(&healthy, h);
             let got = d.response(h, speed as f32);
-            for (i, &g) in got.iter().enumerate().step_by(3) {
+            for (i, g) in got.iter().enumerate().step_by(3) {
                 let centre = (FIRST_BIN + i) as f64;
-                let (mut sum, mut weight) = (0.0, 0.0);
+                let (mut sum, mut weight) = ([0.0f64; 4], 0.0);
                 for j in -128i32..=128 {
                     let delta = f64::from(j) / 16.0;
                     let omega = 2.0 * core::f64::consts::PI * (centre + delta) * bin;
-                    let r = bogie_acceleration::<6, 4, 12>(&model, 0.95, omega, speed).unwrap();
+                    let [z, x] = sensor_response::<6, 4, 12>(&model, MOUNT, omega, speed).unwrap();
+                    let zx = z * x.conj();
                     let o2 = (omega / speed).powi(2);
                     let shape = 1.0 / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
                         * prior.omega_s.powi(2)
                         / (o2 + prior.omega_s.powi(2));
-                    let k = hann_power(delta);
-                    sum += k * r.abs().powi(2) * shape;
-                    weight += k;
+                    let k = hann_power(delta) * shape;
+                    for (s, v) in
+                        sum.iter_mut()
+                            .zip([z.abs().powi(2), x.abs().powi(2), zx.re, zx.im])
+                    {
+                        *s += k * v;
+                    }
+                    weight += hann_power(delta);
                 }
-                let want = sum / weight;
-                let err = (f64::from(g) - want).abs() / want;
-                worst = worst.max(err);
-                assert!(
-                    err < 0.03,
-                    "hypothesis {h} at {kmh} km/h, bin {i}: {g} against {want} ({err:.3})"
-                );
+                let want = sum.map(|s| s / weight);
+                // The cross terms relative to the geometric mean of the two powers.
+                let cross_scale = (want[0] * want[1]).sqrt();
+                for (e, (&g, w)) in g.iter().zip(want).enumerate() {
+                    let scale = if e < 2 { w } else { cross_scale };
+                    let err = (f64::from(g) - w).abs() / scale;
+                    worst = worst.max(err);
+                    assert!(
+                        err < 0.03,
+                        "hypothesis {h} at {kmh} km/h, bin {i}, entry {e}: {g} against {w} ({err:.3})"
+                    );
+                }
             }
         }
         assert!(worst > 0.0);
+    }
+
+    /// The leak's fit and removal against the periodogram of the leak-free
+    /// channel: `X = X₀ + c Z`, `X₀` nothing above the forward bands.
+    #[test]
+    fn a_copy_of_the_vertical_channel_is_taken_off_the_tilt() {
+        let c = -3e-3f32;
+        let forward = FORWARD_BANDS * BAND_BINS;
+        let z = |k: usize| (1.0 + 0.1 * k as f32, 0.5 - 0.03 * k as f32);
+        let x0 = |k: usize| {
+            if k < forward {
+                (2e-3 * k as f32, -1e-3)
+            } else {
+                (0.0, 0.0)
+            }
+        };
+        let matrix = |(zr, zi): (f32, f32), (xr, xi): (f32, f32)| {
+            [
+                zr * zr + zi * zi,
+                xr * xr + xi * xi,
+                zr * xr + zi * xi,
+                zi * xr - zr * xi,
+            ]
+        };
+        let mut mean: [Spectrum; BINS] = core::array::from_fn(|k| {
+            let ((zr, zi), (xr, xi)) = (z(k), x0(k));
+            matrix((zr, zi), (xr + c * zr, xi + c * zi))
+        });
+        let got = remove_vertical_leak(&mut mean).unwrap();
+        assert!((got - c).abs() < 1e-6, "{got} against {c}");
+        for (k, m) in mean.iter().enumerate().take(forward) {
+            let want = matrix(z(k), x0(k));
+            let cross = (want[0] * want[1]).sqrt();
+            let scales = [want[0], want[1], cross, cross];
+            for (e, ((g, w), scale)) in m.iter().zip(want).zip(scales).enumerate() {
+                assert!(
+                    (g - w).abs() < 1e-3 * scale,
+                    "bin {k}, entry {e}: {g} against {w}"
+                );
+            }
+        }
     }
 
     /// The lag window against the 256-point window's own products.

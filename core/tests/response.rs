@@ -1,16 +1,22 @@
 //! The frequency response against a second method: the model's state space
 //! stepped in time (exactly, by the matrix exponential) over a harmonic rail,
 //! each wheelset's delayed by its distance behind wheelset 1, until the
-//! transient has died, and the sensor's acceleration projected on the
-//! rail's frequency.
+//! transient has died, and the sensor's two channels (vertical
+//! acceleration, forward specific force) projected on the rail's frequency.
 
 use railmon_core::linalg::{expm, scale, Complex, Mat};
 use railmon_core::model::{vertical10, vertical6, Coord, Model};
 use railmon_core::presets::AALRT;
-use railmon_core::response::{bogie_acceleration, wheelset_bogie_acceleration, ResponseError};
+use railmon_core::response::{
+    sensor_response, wheelset_sensor_response, Channels, Mount, ResponseError,
+};
 use railmon_core::statespace::state_space;
+use railmon_core::GRAVITY;
 
-const MOUNT_X_M: f64 = 0.95;
+const MOUNT: Mount = Mount {
+    x_m: 0.95,
+    h_m: 0.12,
+};
 
 /// The steady-state response by time stepping: `S` = 2N states, `U` = 2W
 /// inputs, `A` = S + 2. The rail is itself a state (`ċ = −ω s`, `ṡ = ω c`,
@@ -20,7 +26,7 @@ fn stepped<const N: usize, const W: usize, const S: usize, const U: usize, const
     model: &Model<N, W>,
     f_hz: f64,
     speed: f64,
-) -> Complex {
+) -> Channels {
     const { assert!(A == S + 2) };
     let omega = 2.0 * core::f64::consts::PI * f_hz;
     let ss = state_space::<N, W, S, U>(model).unwrap();
@@ -55,21 +61,26 @@ fn stepped<const N: usize, const W: usize, const S: usize, const U: usize, const
     let record = (2.0 * f_hz).ceil() as usize * steps;
     let mut x = [0.0; A];
     x[S] = 1.0;
-    let (mut re, mut im) = (0.0, 0.0);
+    // Each channel's projection, [re, im].
+    let mut p = [[0.0f64; 2]; 2];
     for k in 0..settle + record {
         if k >= settle {
             let t = k as f64 * dt;
             let u: [f64; U] = core::array::from_fn(|j| g[j][0] * x[S] + g[j][1] * x[S + 1]);
             let xs: [f64; S] = core::array::from_fn(|i| x[i]);
             let dx = ss.derivative(&xs, &u);
-            let acc = dx[N + z] + MOUNT_X_M * dx[N + pitch];
-            re += acc * (omega * t).cos();
-            im -= acc * (omega * t).sin();
+            // f_z − g = z̈ + x_s θ̈, f_x = h_s θ̈ + g θ (linearised).
+            let vertical = dx[N + z] + MOUNT.x_m * dx[N + pitch];
+            let forward = MOUNT.h_m * dx[N + pitch] + GRAVITY * x[pitch];
+            for (p, v) in p.iter_mut().zip([vertical, forward]) {
+                p[0] += v * (omega * t).cos();
+                p[1] -= v * (omega * t).sin();
+            }
         }
         x = core::array::from_fn(|i| (0..A).map(|j| phi[i][j] * x[j]).sum());
     }
     let n = record as f64;
-    Complex::new(2.0 * re / n, 2.0 * im / n)
+    p.map(|[re, im]| Complex::new(2.0 * re / n, 2.0 * im / n))
 }
 
 fn check<const N: usize, const W: usize, const S: usize, const U: usize, const A: usize>(
@@ -79,13 +90,15 @@ fn check<const N: usize, const W: usize, const S: usize, const U: usize, const A
         let speed = speed_kmh / 3.6;
         for f_hz in [1.7, 7.0, 23.0] {
             let omega = 2.0 * core::f64::consts::PI * f_hz;
-            let h = bogie_acceleration::<N, W, S>(model, MOUNT_X_M, omega, speed).unwrap();
+            let h = sensor_response::<N, W, S>(model, MOUNT, omega, speed).unwrap();
             let t = stepped::<N, W, S, U, A>(model, f_hz, speed);
-            let err = (h - t).abs() / h.abs();
-            assert!(
-                err < 1e-6,
-                "{f_hz} Hz at {speed_kmh} km/h: response {h:?}, stepped {t:?}, error {err:.4}"
-            );
+            for (channel, (h, t)) in h.iter().zip(t).enumerate() {
+                let err = (*h - t).abs() / h.abs();
+                assert!(
+                    err < 1e-6,
+                    "{f_hz} Hz at {speed_kmh} km/h, channel {channel}: response {h:?}, stepped {t:?}, error {err:.4}"
+                );
+            }
         }
     }
 }
@@ -109,9 +122,9 @@ fn the_rear_wheelsets_make_a_comb_of_period_speed_over_wheelbase() {
     let m = vertical6(&AALRT.params).unwrap();
     let speed = 40.0 / 3.6;
     let spacing = speed / (2.0 * 0.95);
+    let centre = Mount { x_m: 0.0, h_m: 0.0 };
     let at = |f: f64| {
-        bogie_acceleration::<6, 4, 12>(&m, 0.0, 2.0 * core::f64::consts::PI * f, speed)
-            .unwrap()
+        sensor_response::<6, 4, 12>(&m, centre, 2.0 * core::f64::consts::PI * f, speed).unwrap()[0]
             .abs()
     };
     let (peak, notch) = (at(3.0 * spacing), at(3.5 * spacing));
@@ -126,16 +139,19 @@ fn the_response_is_the_sum_of_each_wheelsets_delayed() {
     let speed = 55.0 / 3.6;
     for f_hz in [2.3, 9.1, 41.0] {
         let omega = 2.0 * core::f64::consts::PI * f_hz;
-        let joint = bogie_acceleration::<6, 4, 12>(&m, MOUNT_X_M, omega, speed).unwrap();
-        let sum = (0..4).fold(Complex::ZERO, |acc, w| {
-            let g = wheelset_bogie_acceleration::<6, 4, 12>(&m, MOUNT_X_M, omega, w).unwrap();
+        let joint = sensor_response::<6, 4, 12>(&m, MOUNT, omega, speed).unwrap();
+        let sum = (0..4).fold([Complex::ZERO; 2], |acc, w| {
+            let g = wheelset_sensor_response::<6, 4, 12>(&m, MOUNT, omega, w).unwrap();
             let phase = -omega * (m.wheel_x[0] - m.wheel_x[w]) / speed;
-            acc + g * Complex::new(phase.cos(), phase.sin())
+            let delay = Complex::new(phase.cos(), phase.sin());
+            [acc[0] + g[0] * delay, acc[1] + g[1] * delay]
         });
-        assert!(
-            (joint - sum).abs() < 1e-9 * joint.abs(),
-            "{joint:?} against {sum:?}"
-        );
+        for (joint, sum) in joint.iter().zip(sum) {
+            assert!(
+                (*joint - sum).abs() < 1e-9 * joint.abs(),
+                "{joint:?} against {sum:?}"
+            );
+        }
     }
 }
 
@@ -144,12 +160,12 @@ fn bad_inputs_are_errors() {
     let m = vertical6(&AALRT.params).unwrap();
     for (omega, speed) in [(f64::NAN, 10.0), (1.0, 0.0), (1.0, f64::INFINITY)] {
         assert_eq!(
-            bogie_acceleration::<6, 4, 12>(&m, 0.0, omega, speed),
+            sensor_response::<6, 4, 12>(&m, MOUNT, omega, speed),
             Err(ResponseError::Input)
         );
     }
     assert_eq!(
-        wheelset_bogie_acceleration::<6, 4, 12>(&m, 0.0, 1.0, 4),
+        wheelset_sensor_response::<6, 4, 12>(&m, MOUNT, 1.0, 4),
         Err(ResponseError::Input)
     );
 }

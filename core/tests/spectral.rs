@@ -6,42 +6,88 @@
 use railmon_core::model::vertical6;
 use railmon_core::observer::ObserverConfig;
 use railmon_core::presets::AALRT;
-use railmon_core::response::bogie_acceleration;
+use railmon_core::response::{sensor_response, Mount};
 use railmon_core::spectral::{
-    profile_log_likelihood, SpectralConfig, SpectralDesign, SpectralHealth, BAND_BINS, BINS,
+    profile_log_likelihood, SpectralConfig, SpectralDesign, SpectralHealth, Spectrum, BAND_BINS,
+    BINS, FORWARD_BANDS, MODEL_ERROR,
 };
 use railmon_core::suspension::{self, Finding, HYPOTHESES};
 
 const RATE_HZ: f64 = 250.0;
-const MOUNT_X_M: f64 = 0.95;
+const MOUNT: Mount = Mount {
+    x_m: 0.95,
+    h_m: 0.0,
+};
 /// ADXL355 noise over the observer's 125 Hz, m/s² r.m.s.
 const NOISE: f64 = 25e-6 * 9.80665 * 11.18;
 
-fn periodogram(seed: u64) -> [f32; BINS] {
-    // Any positive numbers: a xorshift's.
+/// Positive numbers from a xorshift.
+fn draws(seed: u64) -> impl FnMut() -> f32 {
     let mut s = seed.max(1);
-    core::array::from_fn(|_| {
+    move || {
         s ^= s << 13;
         s ^= s >> 7;
         s ^= s << 17;
-        1e-4 * (1.0 + (s % 1000) as f32 / 100.0)
+        1.0 + (s % 1000) as f32 / 100.0
+    }
+}
+
+/// Valid spectral matrices (positive definite: the cross term within the
+/// two powers' geometric mean), of about `scale`.
+fn matrices(seed: u64, scale: f32) -> [Spectrum; BINS] {
+    let mut d = draws(seed);
+    core::array::from_fn(|_| {
+        let (zz, xx) = (scale * d(), 0.1 * scale * d());
+        let (c, phase) = (0.9 * (d() - 1.0) / 10.0, d());
+        let r = c * (zz * xx).sqrt();
+        [zz, xx, r * phase.cos(), r * phase.sin()]
     })
 }
 
+/// `−[ln det P + tr(P⁻¹ I)]` for one bin by `P`'s eigen-decomposition (a
+/// second method for the 2×2 Hermitian algebra), f64.
+fn bin_by_eigenvalues(i: &Spectrum, p: [f64; 4]) -> f64 {
+    let [a, d, re, im] = p;
+    let (mean, half) = (0.5 * (a + d), 0.5 * (a - d));
+    let radius = (half * half + re * re + im * im).sqrt();
+    let mut total = 0.0;
+    for lambda in [mean + radius, mean - radius] {
+        // Eigenvector (p12, λ − p11), normalised; p12 = re + i im.
+        let norm = (re * re + im * im + (lambda - a).powi(2)).sqrt();
+        let (u0, u1) = ((re / norm, im / norm), (lambda - a) / norm);
+        // u^H I u with I = [[izz, izx], [izx*, ixx]], u1 real.
+        let [izz, ixx, zr, zi] = i.map(f64::from);
+        let quad =
+            izz * (u0.0 * u0.0 + u0.1 * u0.1) + ixx * u1 * u1 + 2.0 * u1 * (u0.0 * zr + u0.1 * zi);
+        total -= lambda.ln() + quad / lambda;
+    }
+    total
+}
+
 #[test]
-fn without_noise_the_profile_is_the_closed_form() {
-    // ℓ = −Σ_b [K ln â_b + Σ_k ln R_k + K], â_b = mean_k I_k / R_k.
-    let (i, r) = (periodogram(1), periodogram(2));
+fn the_profile_likelihood_is_whittles_for_two_channels() {
+    // The level from the vertical channel, ā = mean I_zz / R'_zz without
+    // noise; then each bin's 2×2 Whittle term by the eigenvalues in the
+    // forward bands, the vertical one's alone above.
+    let (i, r) = (matrices(1, 1e-4), matrices(2, 1e-4));
+    let d = f64::from(1.0 + MODEL_ERROR);
     let mut want = 0.0f64;
-    for (ib, rb) in i.chunks(BAND_BINS).zip(r.chunks(BAND_BINS)) {
+    for (band, (ib, rb)) in i.chunks(BAND_BINS).zip(r.chunks(BAND_BINS)).enumerate() {
         let a: f64 = ib
             .iter()
             .zip(rb)
-            .map(|(&i, &r)| f64::from(i / r))
+            .map(|(i, r)| f64::from(i[0]) / (d * f64::from(r[0])))
             .sum::<f64>()
             / BAND_BINS as f64;
-        let k = BAND_BINS as f64;
-        want -= k * a.ln() + rb.iter().map(|&r| f64::from(r).ln()).sum::<f64>() + k;
+        for (i, r) in ib.iter().zip(rb) {
+            let r = r.map(f64::from);
+            if band < FORWARD_BANDS {
+                want += bin_by_eigenvalues(i, [a * d * r[0], a * d * r[1], a * r[2], a * r[3]]);
+            } else {
+                let p = a * d * r[0];
+                want -= p.ln() + f64::from(i[0]) / p;
+            }
+        }
     }
     let got = f64::from(profile_log_likelihood(&i, &r, 0.0));
     assert!(
@@ -54,10 +100,10 @@ fn without_noise_the_profile_is_the_closed_form() {
 fn a_bands_level_cancels_between_hypotheses() {
     // The rail's level in each band is free: scaling one band of the data
     // moves every hypothesis's likelihood alike.
-    let (i, r1, r2) = (periodogram(3), periodogram(4), periodogram(5));
+    let (i, r1, r2) = (matrices(3, 1e-4), matrices(4, 1e-4), matrices(5, 1e-4));
     let mut scaled = i;
     for (b, band) in scaled.chunks_mut(BAND_BINS).enumerate() {
-        for v in band {
+        for v in band.iter_mut().flatten() {
             *v *= 0.01 * (1 + 37 * b) as f32;
         }
     }
@@ -78,10 +124,15 @@ fn rail_psd(f_hz: f64, speed: f64, tilt: f64) -> f64 {
     s * 2.0 * std::f64::consts::PI / speed * (f_hz / 10.0).powf(tilt)
 }
 
-/// 600 m at 40 km/h of the sensor's vertical acceleration at the observer
-/// rate on vehicle hypothesis `truth` over a rail of `tilt`: harmonics every
-/// 0.02 Hz from 0.5 to 70 Hz at random phases, amplitude `√(2 S Δf)`, plus
-/// the sensor's white noise. Returns each hypothesis's margin over healthy.
+/// One harmonic of the rail: ω, its amplitude and phase, and each channel's
+/// response (gain, phase).
+type Tone = (f64, f64, f64, [(f64, f64); 2]);
+
+/// 600 m at 40 km/h of the sensor's two channels at the observer rate on
+/// vehicle hypothesis `truth` over a rail of `tilt`: harmonics every 0.02 Hz
+/// from 0.5 to 70 Hz at random phases, amplitude `√(2 S Δf)` times each
+/// channel's response, plus the sensor's white noise on each. Returns each
+/// hypothesis's margin over healthy and the first finding.
 fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<Finding>) {
     let healthy = vertical6(&AALRT.params).unwrap();
     let model = suspension::hypothesis_model(&healthy, truth);
@@ -94,14 +145,20 @@ fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<
         ((rng >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     };
     let df = 0.02;
-    let tones: Vec<(f64, f64, f64)> = (0..)
+    let tones: Vec<Tone> = (0..)
         .map(|j| 0.5 + j as f64 * df)
         .take_while(|&f| f < 70.0)
         .map(|f| {
             let omega = 2.0 * std::f64::consts::PI * f;
-            let h = bogie_acceleration::<6, 4, 12>(&model, MOUNT_X_M, omega, speed).unwrap();
-            let amplitude = (2.0 * h.abs().powi(2) * rail_psd(f, speed, tilt) * df).sqrt();
-            (omega, amplitude, 2.0 * std::f64::consts::PI * uniform())
+            let h = sensor_response::<6, 4, 12>(&model, MOUNT, omega, speed).unwrap();
+            let amplitude = (2.0 * rail_psd(f, speed, tilt) * df).sqrt();
+            let phase = 2.0 * std::f64::consts::PI * uniform();
+            (
+                omega,
+                amplitude,
+                phase,
+                h.map(|c| (c.abs(), c.im.atan2(c.re))),
+            )
         })
         .collect();
     let design = aalrt_design();
@@ -110,16 +167,18 @@ fn margins_on(truth: usize, tilt: f64, seed: u64) -> ([f32; HYPOTHESES], Option<
     let n = (600.0 / speed * RATE_HZ) as usize;
     for k in 0..n {
         let t = k as f64 / RATE_HZ;
-        let z: f64 = tones.iter().map(|&(w, a, p)| a * (w * t + p).cos()).sum();
-        // Box-Muller noise.
-        let noise =
-            NOISE * (-2.0 * uniform().ln()).sqrt() * (2.0 * std::f64::consts::PI * uniform()).cos();
-        let finding = health.push(
-            &design,
-            Some((z + noise) as f32),
-            speed as f32,
-            (1.0 / RATE_HZ) as f32,
-        );
+        let y: [f32; 2] = core::array::from_fn(|c| {
+            let signal: f64 = tones
+                .iter()
+                .map(|&(w, a, p, h)| a * h[c].0 * (w * t + p + h[c].1).cos())
+                .sum();
+            // Box-Muller noise.
+            let noise = NOISE
+                * (-2.0 * uniform().ln()).sqrt()
+                * (2.0 * std::f64::consts::PI * uniform()).cos();
+            (signal + noise) as f32
+        });
+        let finding = health.push(&design, Some(y), speed as f32, (1.0 / RATE_HZ) as f32);
         first = first.or(finding);
     }
     assert!(health.scored_m() > 500.0, "scored {} m", health.scored_m());
@@ -132,7 +191,7 @@ fn aalrt_design() -> SpectralDesign {
     SpectralDesign::new(
         &healthy,
         &ObserverConfig::DEFAULT,
-        MOUNT_X_M,
+        MOUNT,
         RATE_HZ,
         NOISE,
         &SpectralConfig::DEFAULT,
@@ -158,8 +217,9 @@ fn healthy_data_ranks_healthy_first_whatever_the_rails_tilt() {
 }
 
 #[test]
-fn broken_primary_dampers_rank_their_own_hypothesis_first() {
-    for (element, tilt) in [(1, 2.0), (3, -2.0)] {
+fn broken_primary_elements_rank_their_own_hypothesis_first() {
+    // Damper 1, spring 2 (which the tilt names), damper 2.
+    for (element, tilt) in [(1, 2.0), (2, 0.0), (3, -2.0)] {
         // Hypothesis of element `element` (suspension::ELEMENTS order) at 5 %.
         let truth = 1 + element * suspension::FRACTIONS.len() + 1;
         let (m, finding) = margins_on(truth, tilt, 21 + element as u64);
@@ -193,7 +253,10 @@ fn an_average_is_scored_one_hypothesis_per_sample() {
     let design = aalrt_design();
     let mut health = SpectralHealth::new();
     let dt = (1.0 / RATE_HZ) as f32;
-    let z = |k: usize| 0.3 * (k as f32 * 0.37).sin() + 0.1 * (k as f32 * 1.91).cos();
+    let z = |k: usize| {
+        let z = 0.3 * (k as f32 * 0.37).sin() + 0.1 * (k as f32 * 1.91).cos();
+        [z, 0.1 * z + 0.01 * (k as f32 * 0.77).cos()]
+    };
     let average = usize::from(EPOCH_SEGMENTS) * SEGMENT;
     for k in 0..average {
         health.push(&design, Some(z(k)), 11.0, dt);

@@ -16,12 +16,16 @@ fn args(extra: &[&str]) -> MonitorArgs {
 }
 
 fn args_on(track: &str, extra: &[&str]) -> MonitorArgs {
+    args_at(track, "40", extra)
+}
+
+fn args_at(track: &str, speed_kmh: &str, extra: &[&str]) -> MonitorArgs {
     let mut v = vec![
         "railmon",
         "--synthetic",
         track,
         "--speed",
-        "40",
+        speed_kmh,
         "--seed",
         "3",
     ];
@@ -59,9 +63,9 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
 
 /// The suspension comparison over a healthy run: most of it scored, no
 /// finding, no hypothesis more than 30 nats over healthy at any point
-/// (measured: at most 13 over `scripts/evaluate_suspension.py`'s 45 healthy
-/// `--mismatch 10` runs, 70 over its 45 on rails cut at 0.1-0.3 m; here
-/// under 1).
+/// (measured: at most 27 over `scripts/evaluate_suspension.py`'s 45 healthy
+/// `--mismatch 10` runs, 53 over its 45 on rails cut at 0.1-0.3 m; here
+/// under 2).
 fn assert_suspension_healthy(s: &railmon_sim::monitor_cmd::MonitorSummary) {
     assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
     assert!(
@@ -90,22 +94,38 @@ fn a_rail_without_short_waves_is_no_suspension_fault() {
     assert_suspension_healthy(&out.summary);
 }
 
-/// Broken primary damper 2 (which the former bank never found): named,
-/// broken, within 500 m (measured: at 307 m, fraction 0.00), its broken
-/// hypothesis first after 500 m by more than 100 nats over healthy and over
-/// every other element (measured 184, and 177 over spring 1's).
+/// The roughest track at the top speed, the board's vertical axis at
+/// 4 m/s² r.m.s.: the forward axis's tilt reading divides by the vertical
+/// one, so the error in its bias leaks the vertical acceleration and its
+/// square into the tilt. Without the leak's correction of that bias
+/// (`Monitor`'s tilt bias) a false broken spring 1 at 378 m, 400 nats;
+/// measured with it: 12.
 #[test]
-fn a_broken_damper_2_is_named_within_500_m() {
+fn a_rough_rail_at_70_km_h_is_no_suspension_fault() {
     let out = monitor(
-        &args_on(
-            "fra:5,track_length=700,seed=3",
-            &["--fault", "primary.damper.2=0"],
+        &args_at(
+            "fra:4,track_length=1500,seed=3,min_wavelength=0.1",
+            "70",
+            &["--mismatch", "10"],
         ),
         false,
     )
     .unwrap();
+    assert_suspension_healthy(&out.summary);
+}
+
+/// A broken `element` on FRA 5 at 40 km/h: named, broken, within 500 m,
+/// its broken hypothesis first after 500 m by more than 100 nats over
+/// healthy and over every other element.
+fn assert_named_within_500_m(element: &str) {
+    let fault = format!("{element}=0");
+    let out = monitor(
+        &args_on("fra:5,track_length=700,seed=3", &["--fault", &fault]),
+        false,
+    )
+    .unwrap();
     let f = out.summary.suspension_fault.as_ref().unwrap();
-    assert_eq!(f.element, "primary.damper.2");
+    assert_eq!(f.element, element);
     assert!(f.fraction < 0.25 && f.distance_m < 500.0, "{f:?}");
     let h = &out.summary.suspension_peaks;
     let at = |i: usize| h[i].at_500_m.unwrap();
@@ -114,14 +134,31 @@ fn a_broken_damper_2_is_named_within_500_m() {
         .unwrap();
     assert_eq!(
         (h[best].element.as_str(), h[best].fraction),
-        ("primary.damper.2", 0.05),
+        (element, 0.05),
         "{h:?}"
     );
     let other = (0..h.len())
-        .filter(|&i| h[i].element != "primary.damper.2")
+        .filter(|&i| h[i].element != element)
         .map(at)
         .fold(f32::NEG_INFINITY, f32::max);
     assert!(at(best) > 100.0 && at(best) - other > 100.0, "{h:?}");
+}
+
+/// Broken primary damper 2, which the former observer bank never found
+/// (measured: at 216 m, fraction 0.00; 495 nats after 500 m, 397 over
+/// the next element).
+#[test]
+fn a_broken_damper_2_is_named_within_500_m() {
+    assert_named_within_500_m("primary.damper.2");
+}
+
+/// Broken primary spring 2, at the bogie's far end from the board: the
+/// forward axis's tilt (the bogie's pitch) names it, which the vertical
+/// axis alone hardly could (27 nats in 500 m). Measured: at 217 m,
+/// fraction 0.00; 307 nats after 500 m, 319 over the next element.
+#[test]
+fn a_broken_spring_2_is_named_within_500_m() {
+    assert_named_within_500_m("primary.spring.2");
 }
 
 /// One injected kind, alone, at 10 s for 1 s on FRA 5 at 40 km/h (ADXL355
