@@ -42,9 +42,10 @@
 //! window's kernel, so `R` is too (sampled at half-bin steps).
 //!
 //! The design keeps, per hypothesis, each wheelset's own response `G_hw(f)`
-//! of both channels (speed-free, f32) at [`POINTS`] frequencies; at a speed
-//! `v` the runtime sums them with their delays, `H_h = Σ_w G_hw e^{−iω d_w
-//! / v}`: 13 × 4 × 127 × 2 complex numbers, 106 kB.
+//! (speed-free, f32) at [`POINTS`] frequencies, the tilt's at the first
+//! [`FORWARD_POINTS`]; at a speed `v` the runtime sums them with their
+//! delays, `H_h = Σ_w G_hw e^{−iω d_w / v}`: 13 × 4 × (127 + 39) complex
+//! numbers, 69 kB.
 //!
 //! Decisions: evidence forgotten over a distance, a threshold over healthy,
 //! isolation from the other elements, the fraction interpolated through the
@@ -93,6 +94,9 @@ pub const KERNEL: usize = 2 * KERNEL_HALF_BINS + 1;
 pub const POINTS: usize = 2 * (BINS - 1) + KERNEL;
 /// Wheelsets.
 pub const WHEELS: usize = 4;
+/// The points the tilt's response is kept at: those the
+/// [`FORWARD_BANDS`]' bins and their kernel reach.
+pub const FORWARD_POINTS: usize = 2 * (FORWARD_BANDS * BAND_BINS - 1) + KERNEL;
 
 /// Decision settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -152,10 +156,12 @@ impl core::error::Error for SpectralError {}
 #[derive(Clone, Debug, PartialEq)]
 #[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::spectral))]
 pub struct SpectralDesign {
-    /// `G_hwp`: hypothesis `h`'s sensor response to a unit rail under
-    /// wheelset `w` alone at point `p`, `[re, im]` of the vertical then the
-    /// forward channel ([`crate::response::Channels`]), m/s² per m.
-    pub wheel_response: [[[[f32; 2 * CHANNELS]; POINTS]; WHEELS]; HYPOTHESES],
+    /// `G_hwp`: hypothesis `h`'s vertical response to a unit rail under
+    /// wheelset `w` alone at point `p`, `[re, im]`, m/s² per m.
+    pub wheel_response: [[[[f32; 2]; POINTS]; WHEELS]; HYPOTHESES],
+    /// The same of the tilt (the forward channel,
+    /// [`crate::response::Channels`]) at the first [`FORWARD_POINTS`].
+    pub wheel_tilt: [[[[f32; 2]; FORWARD_POINTS]; WHEELS]; HYPOTHESES],
     /// Each wheelset's distance behind wheelset 1, m.
     pub lags_m: [f32; WHEELS],
     /// The prior's `Ω_r`, `Ω_c`, `Ω_s`, rad/m.
@@ -200,20 +206,25 @@ impl SpectralDesign {
             return Err(SpectralError::Config);
         }
         let bin_hz = rate_hz / SEGMENT as f64;
-        let mut wheel_response = [[[[0.0; 2 * CHANNELS]; POINTS]; WHEELS]; HYPOTHESES];
-        for (h, by_wheel) in wheel_response.iter_mut().enumerate() {
+        let mut wheel_response = [[[[0.0; 2]; POINTS]; WHEELS]; HYPOTHESES];
+        let mut wheel_tilt = [[[[0.0; 2]; FORWARD_POINTS]; WHEELS]; HYPOTHESES];
+        for h in 0..HYPOTHESES {
             let m = suspension::hypothesis_model(model, h);
-            for (w, points) in by_wheel.iter_mut().enumerate() {
-                for (p, g) in points.iter_mut().enumerate() {
+            for w in 0..WHEELS {
+                for p in 0..POINTS {
                     let omega = 2.0 * core::f64::consts::PI * point_hz(p, bin_hz);
                     let [z, x] = wheelset_sensor_response::<6, 4, 12>(&m, mount, omega, w)
                         .map_err(SpectralError::Response)?;
-                    *g = [z.re, z.im, x.re, x.im].map(|v| v as f32);
+                    wheel_response[h][w][p] = [z.re as f32, z.im as f32];
+                    if p < FORWARD_POINTS {
+                        wheel_tilt[h][w][p] = [x.re as f32, x.im as f32];
+                    }
                 }
             }
         }
         Ok(Self {
             wheel_response,
+            wheel_tilt,
             lags_m: core::array::from_fn(|w| (model.wheel_x[0] - model.wheel_x[w]) as f32),
             omegas: [
                 prior.omega_r as f32,
@@ -240,7 +251,7 @@ impl SpectralDesign {
     /// fixed rotation (the points are evenly spaced): 127 steps lose about
     /// 1e-5 of unit length in f32.
     fn response(&self, h: usize, speed: f32) -> [Spectrum; BINS] {
-        let by_wheel = &self.wheel_response[h];
+        let (vertical, tilt) = (&self.wheel_response[h], &self.wheel_tilt[h]);
         let half_bin = core::f32::consts::PI * self.bin_hz;
         let omega0 = 2.0 * core::f32::consts::PI * point_hz(0, f64::from(self.bin_hz)) as f32;
         // e^{−iω d/v} at the first point, and its rotation per point.
@@ -264,12 +275,11 @@ impl SpectralDesign {
             let omega = omega0 + p as f32 * half_bin;
             // Each bogie's two channels: [z re, z im, x re, x im].
             let (mut front, mut rear) = ([0.0f32; 4], [0.0f32; 4]);
-            for (w, g) in by_wheel.iter().enumerate() {
+            for w in 0..WHEELS {
                 let (cos, sin) = phasor[w];
-                let g = g[p];
                 let bogie = if w < 2 { &mut front } else { &mut rear };
-                for c in 0..CHANNELS {
-                    let (gr, gi) = (g[2 * c], g[2 * c + 1]);
+                let x = tilt[w].get(p).copied().unwrap_or_default();
+                for (c, [gr, gi]) in [vertical[w][p], x].into_iter().enumerate() {
                     bogie[2 * c] += gr * cos - gi * sin;
                     bogie[2 * c + 1] += gr * sin + gi * cos;
                 }
@@ -277,16 +287,24 @@ impl SpectralDesign {
                 phasor[w] = (cos * sc - sin * ss, cos * ss + sin * sc);
             }
             let rail = self.rail_spectrum(omega / speed);
+            // (Past the tilt's points only the vertical power: a board's
+            // worst sample is the one that scores a hypothesis.)
+            let entries = if p < FORWARD_POINTS { 4 } else { 1 };
             let (ff, rr) = (outer(&front, &front), outer(&rear, &rear));
             let (fr, rf) = (outer(&front, &rear), outer(&rear, &front));
-            within[p] = core::array::from_fn(|e| (ff[e] + rr[e]) * rail);
-            cross[p] = core::array::from_fn(|e| (fr[e] + rf[e]) * rail);
+            for e in 0..entries {
+                within[p][e] = (ff[e] + rr[e]) * rail;
+                cross[p][e] = (fr[e] + rf[e]) * rail;
+            }
         }
         let spacing = 0.5 * (self.lags_m[2] + self.lags_m[3] - self.lags_m[0] - self.lags_m[1]);
         let segment_s = SEGMENT as f32 / self.rate_hz;
         let rho = hann_autocorrelation(spacing / speed / segment_s);
         core::array::from_fn(|i| {
             core::array::from_fn(|e| {
+                if e > 0 && i >= FORWARD_BANDS * BAND_BINS {
+                    return 0.0;
+                }
                 let smoothed: f32 = self
                     .kernel
                     .iter()
@@ -768,7 +786,7 @@ mod tests {
     /// phasors, half-bin kernel, the bogies' cross term by the window's lag)
     /// against the expected periodogram integrated finely: `Σ |W(ν − f_k)|²
     /// H(ν) H(ν)^H S(ν)` over 1/16-bin steps, ±8 bins, `H` the f64 joint
-    /// solve of both channels.
+    /// solve of both channels (the tilt in the forward bands).
     #[test]
     fn runtime_responses_match_the_expected_periodogram() {
         let healthy = vertical6(&AALRT.params).unwrap();
@@ -812,7 +830,9 @@ mod tests {
                 let want = sum.map(|s| s / weight);
                 // The cross terms relative to the geometric mean of the two powers.
                 let cross_scale = (want[0] * want[1]).sqrt();
-                for (e, (&g, w)) in g.iter().zip(want).enumerate() {
+                // The tilt is kept in the forward bands only.
+                let entries = if i < FORWARD_BANDS * BAND_BINS { 4 } else { 1 };
+                for (e, (&g, w)) in g.iter().zip(want).enumerate().take(entries) {
                     let scale = if e < 2 { w } else { cross_scale };
                     let err = (f64::from(g) - w).abs() / scale;
                     worst = worst.max(err);
