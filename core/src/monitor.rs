@@ -669,7 +669,8 @@ impl<'d> Monitor<'d> {
         self.observer_step(te, se, y, tilted, speed)
     }
 
-    /// The forward axis's bias the tilt fit takes off, m/s².
+    /// The forward axis's bias the tilt fit takes off, m/s² (telemetry:
+    /// once measured, the part's own offset).
     ///
     /// The fit divides by the vertical reading `F = g + a_z`, so a bias
     /// error `δ` leaves `δ g/F ≈ δ (1 − a_z/g + a_z²/g² …)`: a copy of the
@@ -678,10 +679,13 @@ impl<'d> Monitor<'d> {
     /// and its square, which it cannot and which spreads the vertical
     /// spectrum over the forward one (the observer's bias, which wanders by
     /// some 0.04 m/s² on FRA 4 at 70 km/h, gave a healthy car a broken
-    /// spring 1 by 400 nats). So each measured leak corrects the bias: a
-    /// grade or a tilted mounting does not leak (the fit divides it out),
-    /// only the sensor's own offset does.
-    fn tilt_bias(&self) -> f32 {
+    /// spring 1 by 400 nats). So each measured leak corrects the bias. A
+    /// grade or a tilted mounting does not leak (the fit divides it out);
+    /// the part's offset does, and so does the train's own longitudinal
+    /// acceleration, which the 1 % speed spread allowed over an average
+    /// bounds at about 0.03 m/s² (taken with the offset, and followed
+    /// average by average).
+    pub fn tilt_bias(&self) -> f32 {
         self.tilt_bias
             .unwrap_or_else(|| self.filter.filtered()[BIAS_X])
     }
@@ -708,16 +712,16 @@ impl<'d> Monitor<'d> {
             // the data before it may have been bad already.
             self.suspension.break_segment();
         } else {
+            // (A bias step or bad data may have moved the forward axis's
+            // bias too: the tilt's is learnt again.)
             self.suspension.restart();
+            self.tilt_bias = None;
         }
         self.nis_mean = 2.0;
         self.blind_steps = 0;
         self.fresh = true;
         self.track.break_stretch();
         self.bias_unset = bias.is_none();
-        if bias.is_none() {
-            self.tilt_bias = None;
-        }
         self.bias_sum = [0.0; MEASUREMENTS];
         self.bias_count = 0;
         self.block = Block::default();
@@ -834,8 +838,8 @@ impl<'d> Monitor<'d> {
         }
         self.comfort_step(t, s, &floor, settled);
         // The vertical block mean and the tilt to the suspension comparison,
-        // settled stretches only (an unsettled or unmeasured block ends its
-        // segment).
+        // settled stretches only (an unsettled or unmeasured block, or one
+        // without a tilt, ends its segment).
         let channels = y
             .zip(tilt)
             .filter(|_| settled)
@@ -968,15 +972,21 @@ mod tests {
         assert!((plain - want).abs() > 0.04 * want, "{plain} against {want}");
     }
 
-    /// A block whose vertical axis reads nothing (a bogie in free fall)
-    /// has no tilt.
+    /// A block whose vertical axis reads under g/10 r.m.s. (a bogie
+    /// falling away) has no tilt; just over, it has.
     #[test]
     fn a_block_without_gravity_has_no_tilt() {
         let g = crate::GRAVITY as f32;
-        let mut block = Block::default();
-        for _ in 0..4 {
-            block.add_tilt(&[-g, 0.01], [0.0; MEASUREMENTS]);
-        }
-        assert_eq!(block.tilt(4), None);
+        let tilt = |f: f32| {
+            let mut block = Block::default();
+            for _ in 0..4 {
+                block.add_tilt(&[f - g, 1e-3 * f], [0.0; MEASUREMENTS]);
+            }
+            block.tilt(4)
+        };
+        assert_eq!(tilt(0.0), None);
+        assert_eq!(tilt(0.09 * g), None);
+        let just_over = tilt(0.11 * g).unwrap();
+        assert!((just_over - 1e-3 * g).abs() < 1e-6 * g, "{just_over}");
     }
 }

@@ -20,6 +20,9 @@
 //! R_hk = H_h(f_k) H_h(f_k)^H S(f_k)   (response × the prior's rail spectrum)
 //! ```
 //!
+//! (`R` with [`MODEL_ERROR`] on its diagonal, the tilt in the first
+//! [`FORWARD_BANDS`] only: [`profile_log_likelihood`])
+//!
 //! with `n` periodograms averaged, `N` the sensor's noise, and the rail's
 //! level `a_b` left free in each band `b` of [`BAND_BINS`] bins (the
 //! vertical channel's moment estimate, see [`profile_log_likelihood`]). A
@@ -35,8 +38,8 @@
 //! after the part of it that is a copy of the vertical channel (a bias or
 //! tilt error) is taken off ([`remove_vertical_leak`]).
 //!
-//! The periodograms are of [`SEGMENT`] observer-rate samples (block means,
-//! Hann window, the mean removed); `n` up to [`EPOCH_SEGMENTS`] of them at
+//! The periodograms are of [`SEGMENT`] observer-rate samples (block means
+//! and the blocks' tilt fits, Hann window, the mean removed); `n` up to [`EPOCH_SEGMENTS`] of them at
 //! one speed (within [`SPEED_TOLERANCE`]) are averaged before they are
 //! scored. The expected periodogram is the spectrum smoothed by the
 //! window's kernel, so `R` is too (sampled at half-bin steps).
@@ -162,6 +165,9 @@ pub struct SpectralDesign {
     /// The same of the tilt (the forward channel,
     /// [`crate::response::Channels`]) at the first [`FORWARD_POINTS`].
     pub wheel_tilt: [[[[f32; 2]; FORWARD_POINTS]; WHEELS]; HYPOTHESES],
+    /// The bands the tilt is scored in: [`FORWARD_BANDS`], or none for a
+    /// board off the bogie's centre height (see [`SpectralDesign::new`]).
+    pub forward_bands: usize,
     /// Each wheelset's distance behind wheelset 1, m.
     pub lags_m: [f32; WHEELS],
     /// The prior's `Ω_r`, `Ω_c`, `Ω_s`, rad/m.
@@ -184,6 +190,15 @@ impl SpectralDesign {
     /// the rail prior's shape from `prior`, the sensor at `mount` on
     /// bogie 1's frame, samples at `rate_hz` with white noise of
     /// `noise_m_s2` r.m.s. on each axis.
+    ///
+    /// The tilt is scored only for a board at the bogie's centre height
+    /// (`|h| ω² ≤ g/10` at the forward bands' top, `|h|` ≲ 0.1 mm): below
+    /// it the forward axis also reads `h θ̈`, which the tilt fit divides by
+    /// the vertical reading with the rest, leaving `h θ̈ a_z / g` that no
+    /// linear model has (and `g − h ω²` vanishes at `√(g/h)`: 16 Hz for
+    /// 1 mm). Such a board needs the forward acceleration measured
+    /// otherwise (a gyroscope's pitch rate); it gets the vertical
+    /// comparison alone.
     pub fn new(
         model: &Vertical6,
         prior: &ObserverConfig,
@@ -222,9 +237,13 @@ impl SpectralDesign {
                 }
             }
         }
+        let top =
+            2.0 * core::f64::consts::PI * bin_hz * (FIRST_BIN + FORWARD_BANDS * BAND_BINS) as f64;
+        let level = libm::fabs(mount.h_m) * top * top <= 0.1 * crate::GRAVITY;
         Ok(Self {
             wheel_response,
             wheel_tilt,
+            forward_bands: if level { FORWARD_BANDS } else { 0 },
             lags_m: core::array::from_fn(|w| (model.wheel_x[0] - model.wheel_x[w]) as f32),
             omegas: [
                 prior.omega_r as f32,
@@ -384,8 +403,8 @@ fn hann_autocorrelation(x: f32) -> f32 {
     (2.0 / 3.0) * ((1.0 - x) * (1.0 + 0.5 * cos) + 0.75 / core::f32::consts::PI * sin)
 }
 
-/// Accumulates periodograms of the sensor's vertical acceleration, scores
-/// the hypotheses on them and decides.
+/// Accumulates periodogram matrices of the sensor's vertical acceleration
+/// and the bogie's tilt, scores the hypotheses on them and decides.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpectralHealth {
     /// Each channel's samples of the segment being gathered.
@@ -415,6 +434,9 @@ pub struct SpectralHealth {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Scoring {
     mean: [Spectrum; BINS],
+    /// The bands the tilt is scored in: none when its leak could not be
+    /// measured.
+    forward_bands: usize,
     segments: f32,
     speed: f32,
     run_m: f32,
@@ -464,9 +486,10 @@ impl SpectralHealth {
         self.fill = 0;
     }
 
-    /// One observer-rate sample of the vertical and forward channels (m/s²,
-    /// `[z, x]` as the observer's measurements; `None` when the block was
-    /// not measured: the segment is dropped) at `speed`
+    /// One observer-rate sample of both channels (m/s²: `[z, x]`, the
+    /// block's vertical mean and its tilt `g θ`, see [`crate::monitor`];
+    /// `None` when the block was not measured, not settled or has no tilt:
+    /// the segment is dropped) at `speed`
     /// (m/s), `dt` s after the last. Returns a new finding to report: a
     /// first fault, another element, or a fraction that moved by more than
     /// 0.2 from the last report. Bounded cost: a 256-point FFT at a
@@ -567,9 +590,18 @@ impl SpectralHealth {
         }
         let n = f32::from(self.epoch_segments);
         let mut mean = self.epoch.map(|e| e.map(|v| v / n));
-        self.leak = remove_vertical_leak(&mut mean).or(self.leak);
+        let leak = (design.forward_bands > 0)
+            .then(|| remove_vertical_leak(&mut mean, n, design.noise_psd))
+            .flatten();
+        let precise = leak.filter(|l| l.sigma <= LEAK_PRECISION);
+        self.leak = precise.map(|l| l.c).or(self.leak);
         self.scoring = Some(Scoring {
             mean,
+            forward_bands: if leak.is_some() {
+                design.forward_bands
+            } else {
+                0
+            },
             segments: n,
             speed: self.epoch_speed,
             run_m: self.epoch_run_m,
@@ -592,8 +624,8 @@ impl SpectralHealth {
         // Computed afresh for each average: kept for all thirteen they
         // would take 12 kB of a board's RAM to save it this once an average.
         let response = design.response(h, sc.speed);
-        sc.likelihood[h] =
-            sc.segments * profile_log_likelihood(&sc.mean, &response, design.noise_psd);
+        sc.likelihood[h] = sc.segments
+            * profile_log_likelihood(&sc.mean, &response, design.noise_psd, sc.forward_bands);
         sc.next += 1;
         if sc.next < HYPOTHESES {
             return None;
@@ -687,34 +719,73 @@ fn windowed_spectrum<'a>(
 /// Bands in which the forward channel is scored (to bin 17, 16.6 Hz at
 /// 250 Hz): the bogie's pitch follows its wheelsets' difference there
 /// (what tells spring 2 from spring 1 and healthy), and `g θ` is the
-/// forward axis's main reading. Above, the pitch is small and what the
+/// forward axis's main reading. Above, the pitch is small beside what the
 /// tilt fit leaves of the vertical acceleration (a bias error `δ` leaks as
-/// `δ a_z / g`) would be scored as the bogie's.
+/// `−(δ/g) a_z` and its square), and the leak is measured there.
 pub const FORWARD_BANDS: usize = 4;
 
 /// Takes off the forward channel what is a fixed multiple `c` of the
-/// vertical one: a board tilted by `θ₀` (a grade, its mounting, an error in
-/// the forward axis's bias, which the tilt fit divides by the vertical
-/// reading) reads `θ₀ a_z` besides the bogie's pitch. `c` is the forward
+/// vertical one: an error `δ` in the forward axis's bias, which the tilt
+/// fit divides by the vertical reading `g + a_z`, leaves `−(δ/g) a_z`
+/// (and so does the train's longitudinal acceleration; a grade does not,
+/// the fit divides it out). `c` is the forward
 /// channel's least-squares fit on the vertical one above the forward bands,
 /// `Σ Re I_zx / Σ I_zz`, where the pitch is a thousandth of the leak's
 /// (healthy AALRT at 70 km/h on FRA 4: a leak of `2.5e-3 z` made a broken
 /// spring 1 by 1700 nats in 1.3 km); in the forward bands `X − cZ`:
 /// `I_xx − 2c Re I_zx + c² I_zz`, `I_zx − c I_zz`.
-fn remove_vertical_leak(mean: &mut [Spectrum; BINS]) -> Option<f32> {
-    let above = &mean[FORWARD_BANDS * BAND_BINS..];
+///
+/// `None`, and nothing taken off, when `c` is not known well enough from
+/// `segments` periodograms with noise `noise` ((m/s²)²/Hz) on the forward
+/// channel: its standard error is `σ_c = √(N / 2n Σ I_zz)`, and what it
+/// misses stays in the forward bands as `σ_c² I_zz` ([`TILT_RESIDUAL`]).
+fn remove_vertical_leak(mean: &mut [Spectrum; BINS], segments: f32, noise: f32) -> Option<Leak> {
+    let forward = FORWARD_BANDS * BAND_BINS;
+    let above = &mean[forward..];
     let cross: f32 = above.iter().map(|i| i[2]).sum();
     let power: f32 = above.iter().map(|i| i[0]).sum();
     let c = cross / power;
-    if !c.is_finite() {
+    let variance = noise / (2.0 * segments * power);
+    let removed =
+        |[zz, xx, re, im]: Spectrum| [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
+    let known = mean[..forward]
+        .iter()
+        .all(|&i| variance * i[0] <= TILT_RESIDUAL * removed(i)[1].max(noise));
+    if !(c.is_finite() && variance.is_finite() && known) {
         return None;
     }
-    for i in &mut mean[..FORWARD_BANDS * BAND_BINS] {
-        let [zz, xx, re, im] = *i;
-        *i = [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
+    for i in &mut mean[..forward] {
+        *i = removed(*i);
     }
-    Some(c)
+    Some(Leak {
+        c,
+        sigma: libm::sqrtf(variance),
+    })
 }
+
+/// A leak of the vertical channel into the forward one, `x = … + c z`,
+/// and the standard error of `c`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Leak {
+    c: f32,
+    sigma: f32,
+}
+
+/// What the leak's error may leave in a forward bin, `σ_c² I_zz`, against
+/// the forward channel's power there (at least the noise's): more, and the
+/// average's tilt is not scored (a quiet rail at low speed measures `c`
+/// poorly). Measured on `scripts/evaluate_suspension.py`: 0.05 kept the
+/// tilt from most averages at 20 km/h (broken spring 2 not named there in
+/// 1.5 km, a 50 % damper 1 at 2036 m at 40 km/h instead of 1035) and
+/// moved the largest healthy margins by no more than their spread between
+/// runs (67 / 95 / 32 nats on FRA 4 cut at 0.3 m, 20 km/h, for 0.05 / 0.25
+/// / 1).
+pub const TILT_RESIDUAL: f32 = 1.0;
+
+/// The standard error of a leak's `c` that may correct the tilt's bias:
+/// `σ_c g` = 5 mm/s², an eighth of the wander the observer's bias showed
+/// (see [`crate::monitor`]'s tilt bias).
+pub const LEAK_PRECISION: f32 = 5e-4;
 
 /// The model's relative error in each channel's response, as a variance
 /// added to the diagonal of the expected spectral matrix: the two channels
@@ -735,11 +806,14 @@ pub const MODEL_ERROR: f32 = 0.02;
 /// the rail's level `a_b` free in each band and put in at the vertical
 /// channel's moment estimate `mean (Ī_zz − N)/R'_zz` (each bin's `Ī_zz − N`
 /// floored at `Ī_zz/1000`): the maximum-likelihood value when the noise is
-/// small (the vertical channel is by far the stronger).
+/// small (the vertical channel is by far the stronger). The tilt is scored
+/// in the first `forward_bands` bands; above, the vertical channel alone,
+/// `−[ln P_zz + Ī_zz / P_zz]`.
 pub fn profile_log_likelihood(
     periodogram: &[Spectrum; BINS],
     response: &[Spectrum; BINS],
     noise: f32,
+    forward_bands: usize,
 ) -> f32 {
     let mut total = 0.0;
     let diagonal = 1.0 + MODEL_ERROR;
@@ -756,13 +830,15 @@ pub fn profile_log_likelihood(
             / BAND_BINS as f32;
         for (i, r) in i.iter().zip(r) {
             let zz = level * diagonal * r[0] + noise;
-            if band >= FORWARD_BANDS {
+            if band >= forward_bands {
                 total -= libm::logf(zz) + i[0] / zz;
                 continue;
             }
             let xx = level * diagonal * r[1] + noise;
             let (zx_re, zx_im) = (level * r[2], level * r[3]);
-            let det = zz * xx - zx_re * zx_re - zx_im * zx_im;
+            // (Floored: the kernel-smoothed matrix with the bogies' cross
+            // term at its centre need not be exactly positive definite.)
+            let det = (zz * xx - zx_re * zx_re - zx_im * zx_im).max(1e-3 * zz * xx);
             let trace = (xx * i[0] + zz * i[1] - 2.0 * (zx_re * i[2] + zx_im * i[3])) / det;
             total -= libm::logf(det) + trace;
         }
@@ -872,8 +948,13 @@ mod tests {
             let ((zr, zi), (xr, xi)) = (z(k), x0(k));
             matrix((zr, zi), (xr + c * zr, xi + c * zi))
         });
-        let got = remove_vertical_leak(&mut mean).unwrap();
-        assert!((got - c).abs() < 1e-6, "{got} against {c}");
+        // Eight segments, the ADXL355's noise at 250 Hz.
+        let noise = 6e-8;
+        let got = remove_vertical_leak(&mut mean, 8.0, noise).unwrap();
+        assert!((got.c - c).abs() < 1e-6, "{} against {c}", got.c);
+        let power: f32 = mean[forward..].iter().map(|i| i[0]).sum();
+        let sigma = (noise / (16.0 * power)).sqrt();
+        assert!((got.sigma - sigma).abs() < 1e-3 * sigma);
         for (k, m) in mean.iter().enumerate().take(forward) {
             let want = matrix(z(k), x0(k));
             let cross = (want[0] * want[1]).sqrt();
@@ -885,6 +966,84 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The data's cross term and the model's have one convention: a tilt
+    /// lagging the vertical channel by `φ` (`X = Z e^{−iφ}`) gives
+    /// `Z X* = |Z|² e^{iφ}` from the segment's FFT and from [`outer`].
+    #[test]
+    fn the_data_and_the_model_conjugate_alike() {
+        let healthy = vertical6(&AALRT.params).unwrap();
+        let mount = Mount {
+            x_m: 0.95,
+            h_m: 0.0,
+        };
+        let config = SpectralConfig::DEFAULT;
+        let d = SpectralDesign::new(
+            &healthy,
+            &ObserverConfig::DEFAULT,
+            mount,
+            250.0,
+            2.7e-3,
+            &config,
+        )
+        .unwrap();
+        let (bin, phi) = (10usize, 0.6f32);
+        let omega = 2.0 * core::f32::consts::PI * bin as f32 / SEGMENT as f32;
+        let mut health = SpectralHealth::new();
+        for n in 0..SEGMENT {
+            let t = n as f32 * omega;
+            health.add_sample(&d, Some([t.cos(), (t - phi).cos()]), 11.0, 0.004);
+        }
+        let e = health.epoch[bin - FIRST_BIN];
+        let h = [1.0, 0.0, phi.cos(), -phi.sin()];
+        let model = outer(&h, &h);
+        for (got, want) in [(e[2] / e[0], model[2]), (e[3] / e[0], model[3])] {
+            assert!((got - want).abs() < 1e-3, "{got} against {want}");
+        }
+        assert!((model[3] - phi.sin()).abs() < 1e-6);
+    }
+
+    /// A leak measured on little vertical power above the forward bands
+    /// (a quiet rail at low speed) would leave more in the forward bins,
+    /// where the vertical channel is strong, than they hold: not removed,
+    /// and the tilt not scored.
+    #[test]
+    fn a_leak_known_poorly_is_left_alone() {
+        let mut mean: [Spectrum; BINS] = core::array::from_fn(|k| {
+            if k < FORWARD_BANDS * BAND_BINS {
+                [1e-2, 1e-7, 1e-6, 0.0]
+            } else {
+                [1e-6, 1e-7, 0.0, 0.0]
+            }
+        });
+        let before = mean;
+        assert_eq!(remove_vertical_leak(&mut mean, 8.0, 6e-8), None);
+        assert_eq!(mean, before);
+    }
+
+    /// The tilt is scored for a board at the bogie's centre height only.
+    #[test]
+    fn a_board_below_the_centre_scores_the_vertical_channel_alone() {
+        let healthy = vertical6(&AALRT.params).unwrap();
+        let design = |h_m| {
+            let mount = Mount { x_m: 0.95, h_m };
+            let config = SpectralConfig::DEFAULT;
+            SpectralDesign::new(
+                &healthy,
+                &ObserverConfig::DEFAULT,
+                mount,
+                250.0,
+                2.7e-3,
+                &config,
+            )
+            .unwrap()
+            .forward_bands
+        };
+        assert_eq!(design(0.0), FORWARD_BANDS);
+        assert_eq!(design(-5e-5), FORWARD_BANDS);
+        assert_eq!(design(1e-3), 0);
+        assert_eq!(design(-0.2), 0);
     }
 
     /// The lag window against the 256-point window's own products.

@@ -89,7 +89,7 @@ fn the_profile_likelihood_is_whittles_for_two_channels() {
             }
         }
     }
-    let got = f64::from(profile_log_likelihood(&i, &r, 0.0));
+    let got = f64::from(profile_log_likelihood(&i, &r, 0.0, FORWARD_BANDS));
     assert!(
         (got - want).abs() < 1e-4 * want.abs(),
         "{got} against {want}"
@@ -107,8 +107,11 @@ fn a_bands_level_cancels_between_hypotheses() {
             *v *= 0.01 * (1 + 37 * b) as f32;
         }
     }
-    let d = profile_log_likelihood(&i, &r1, 0.0) - profile_log_likelihood(&i, &r2, 0.0);
-    let ds = profile_log_likelihood(&scaled, &r1, 0.0) - profile_log_likelihood(&scaled, &r2, 0.0);
+    let l = |i: &[Spectrum; BINS], r: &[Spectrum; BINS]| {
+        profile_log_likelihood(i, r, 0.0, FORWARD_BANDS)
+    };
+    let d = l(&i, &r1) - l(&i, &r2);
+    let ds = l(&scaled, &r1) - l(&scaled, &r2);
     assert!((d - ds).abs() < 1e-3 * d.abs().max(1.0), "{d} against {ds}");
 }
 
@@ -253,9 +256,12 @@ fn an_average_is_scored_one_hypothesis_per_sample() {
     let design = aalrt_design();
     let mut health = SpectralHealth::new();
     let dt = (1.0 / RATE_HZ) as f32;
+    // The vertical channel at 14.7 and 39.8 Hz; the tilt at 8 Hz, and a
+    // leak of the vertical channel (what a bias error leaves, −δ/g).
+    let leak = -4e-3;
     let z = |k: usize| {
-        let z = 0.3 * (k as f32 * 0.37).sin() + 0.1 * (k as f32 * 1.91).cos();
-        [z, 0.1 * z + 0.01 * (k as f32 * 0.77).cos()]
+        let z = 0.3 * (k as f32 * 0.37).sin() + 0.5 * (k as f32 * 1.0).cos();
+        [z, leak * z + 0.01 * (k as f32 * 0.2).cos()]
     };
     let average = usize::from(EPOCH_SEGMENTS) * SEGMENT;
     for k in 0..average {
@@ -266,6 +272,13 @@ fn an_average_is_scored_one_hypothesis_per_sample() {
         health.push(&design, Some(z(k)), 11.0, dt);
     }
     health.push(&design, Some(z(average + HYPOTHESES)), 11.0, dt);
+    // The leak is measured once, above the tilt's bands.
+    let measured = health.take_leak().expect("a leak measured");
+    assert!(
+        (measured - leak).abs() < 1e-4,
+        "leak {measured} against {leak}"
+    );
+    assert_eq!(health.take_leak(), None);
     let run = average as f32 * 11.0 * dt;
     assert!(
         (health.scored_m() - run).abs() < 1e-3 * run,
