@@ -858,6 +858,21 @@ mod tests {
         h_m: 0.1,
     };
 
+    /// The AALRT car's design at 250 Hz with the ADXL355's noise.
+    fn aalrt_design(mount: Mount) -> SpectralDesign {
+        let healthy = vertical6(&AALRT.params).unwrap();
+        let config = SpectralConfig::DEFAULT;
+        SpectralDesign::new(
+            &healthy,
+            &ObserverConfig::DEFAULT,
+            mount,
+            250.0,
+            2.7e-3,
+            &config,
+        )
+        .unwrap()
+    }
+
     /// The runtime's f32 spectral matrices (per-wheelset tables, rotated
     /// phasors, half-bin kernel, the bogies' cross term by the window's lag)
     /// against the expected periodogram integrated finely: `Σ |W(ν − f_k)|²
@@ -867,15 +882,7 @@ mod tests {
     fn runtime_responses_match_the_expected_periodogram() {
         let healthy = vertical6(&AALRT.params).unwrap();
         let prior = ObserverConfig::DEFAULT;
-        let d = SpectralDesign::new(
-            &healthy,
-            &prior,
-            MOUNT,
-            250.0,
-            2.7e-3,
-            &SpectralConfig::DEFAULT,
-        )
-        .unwrap();
+        let d = aalrt_design(MOUNT);
         let bin = 250.0 / SEGMENT as f64;
         let mut worst = 0.0f64;
         for (h, kmh) in [(0usize, 40.0), (4, 20.0), (7, 70.0), (0, 55.0)] {
@@ -973,21 +980,10 @@ mod tests {
     /// `Z X* = |Z|² e^{iφ}` from the segment's FFT and from [`outer`].
     #[test]
     fn the_data_and_the_model_conjugate_alike() {
-        let healthy = vertical6(&AALRT.params).unwrap();
-        let mount = Mount {
+        let d = aalrt_design(Mount {
             x_m: 0.95,
             h_m: 0.0,
-        };
-        let config = SpectralConfig::DEFAULT;
-        let d = SpectralDesign::new(
-            &healthy,
-            &ObserverConfig::DEFAULT,
-            mount,
-            250.0,
-            2.7e-3,
-            &config,
-        )
-        .unwrap();
+        });
         let (bin, phi) = (10usize, 0.6f32);
         let omega = 2.0 * core::f32::consts::PI * bin as f32 / SEGMENT as f32;
         let mut health = SpectralHealth::new();
@@ -1025,21 +1021,7 @@ mod tests {
     /// The tilt is scored for a board at the bogie's centre height only.
     #[test]
     fn a_board_below_the_centre_scores_the_vertical_channel_alone() {
-        let healthy = vertical6(&AALRT.params).unwrap();
-        let design = |h_m| {
-            let mount = Mount { x_m: 0.95, h_m };
-            let config = SpectralConfig::DEFAULT;
-            SpectralDesign::new(
-                &healthy,
-                &ObserverConfig::DEFAULT,
-                mount,
-                250.0,
-                2.7e-3,
-                &config,
-            )
-            .unwrap()
-            .forward_bands
-        };
+        let design = |h_m| aalrt_design(Mount { x_m: 0.95, h_m }).forward_bands;
         assert_eq!(design(0.0), FORWARD_BANDS);
         assert_eq!(design(-5e-5), FORWARD_BANDS);
         assert_eq!(design(1e-3), 0);
