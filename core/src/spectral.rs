@@ -16,17 +16,17 @@
 //! (the forward axis, see [`crate::monitor`]),
 //!
 //! ```text
-//! ℓ_h = −n Σ_k [ln det P_hk + tr(P_hk⁻¹ Ī_k)],   P_hk = a_b R_hk + N I,
+//! ℓ_h = −n Σ_k [ln det P_hk + tr(P_hk⁻¹ Ī_k)],   P_hk = a R_hk + N I,
 //! R_hk = H_h(f_k) H_h(f_k)^H S(f_k)   (response × the prior's rail spectrum)
 //! ```
 //!
-//! (`R` with [`MODEL_ERROR`] on its diagonal, the tilt in the first
-//! [`FORWARD_BANDS`] only: [`profile_log_likelihood`])
-//!
 //! with `n` periodograms averaged, `N` the sensor's noise, and the rail's
-//! level `a_b` left free in each band `b` of [`BAND_BINS`] bins (the
-//! vertical channel's moment estimate, see [`profile_log_likelihood`]). A
-//! band's level then cancels between hypotheses: only the shape of each
+//! level `a` left free: factored as the vertical channel's likelihood, its
+//! level free in each band `b` of [`BAND_BINS`] bins, and the tilt's given
+//! the vertical at each bin's own level (`R` with [`MODEL_ERROR`] on its
+//! diagonal, the tilt in the first [`FORWARD_BANDS`] only; see
+//! [`profile_log_likelihood`]). A band's level then cancels between
+//! hypotheses: only the shape of each
 //! response inside a band counts, the comb that bogie 1's two wheelsets
 //! make (spacing `v/2a`, [`crate::response`]), the bogie modes' peaks, and
 //! how the tilt goes with the vertical motion. The tilt is what tells the
@@ -35,8 +35,9 @@
 //! the wheelsets' difference (a comb with zeros at `n v/2a` on a healthy
 //! bogie, none with spring 2 broken). It is scored in the lowest
 //! [`FORWARD_BANDS`], where the pitch is the forward axis's main reading,
-//! after the part of it that is a copy of the vertical channel (a bias or
-//! tilt error) is taken off ([`remove_vertical_leak`]).
+//! after the part of it that is a copy of the vertical channel (a bias
+//! error) is taken off (`remove_vertical_leak`), and only when that part
+//! is known well enough.
 //!
 //! The periodograms are of [`SEGMENT`] observer-rate samples (block means
 //! and the blocks' tilt fits, Hann window, the mean removed); `n` up to [`EPOCH_SEGMENTS`] of them at
@@ -593,8 +594,7 @@ impl SpectralHealth {
         let leak = (design.forward_bands > 0)
             .then(|| remove_vertical_leak(&mut mean, n, design.noise_psd))
             .flatten();
-        let precise = leak.filter(|l| l.sigma <= LEAK_PRECISION);
-        self.leak = precise.map(|l| l.c).or(self.leak);
+        self.leak = leak.or(self.leak);
         self.scoring = Some(Scoring {
             mean,
             forward_bands: if leak.is_some() {
@@ -735,56 +735,37 @@ pub const FORWARD_BANDS: usize = 4;
 /// spring 1 by 1700 nats in 1.3 km); in the forward bands `X − cZ`:
 /// `I_xx − 2c Re I_zx + c² I_zz`, `I_zx − c I_zz`.
 ///
-/// `None`, and nothing taken off, when `c` is not known well enough from
-/// `segments` periodograms with noise `noise` ((m/s²)²/Hz) on the forward
-/// channel: its standard error is `σ_c = √(N / 2n Σ I_zz)`, and what it
-/// misses stays in the forward bands as `σ_c² I_zz` ([`TILT_RESIDUAL`]).
-fn remove_vertical_leak(mean: &mut [Spectrum; BINS], segments: f32, noise: f32) -> Option<Leak> {
+/// `None`, and nothing taken off, when `c` is not known to
+/// [`LEAK_PRECISION`] from `segments` periodograms with noise `noise`
+/// ((m/s²)²/Hz) on the forward channel: its standard error is
+/// `σ_c = √(N / 2n Σ I_zz)`.
+fn remove_vertical_leak(mean: &mut [Spectrum; BINS], segments: f32, noise: f32) -> Option<f32> {
     let forward = FORWARD_BANDS * BAND_BINS;
     let above = &mean[forward..];
     let cross: f32 = above.iter().map(|i| i[2]).sum();
     let power: f32 = above.iter().map(|i| i[0]).sum();
     let c = cross / power;
     let variance = noise / (2.0 * segments * power);
-    let removed =
-        |[zz, xx, re, im]: Spectrum| [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
-    let known = mean[..forward]
-        .iter()
-        .all(|&i| variance * i[0] <= TILT_RESIDUAL * removed(i)[1].max(noise));
-    if !(c.is_finite() && variance.is_finite() && known) {
+    if !(c.is_finite() && variance <= LEAK_PRECISION * LEAK_PRECISION) {
         return None;
     }
     for i in &mut mean[..forward] {
-        *i = removed(*i);
+        let [zz, xx, re, im] = *i;
+        *i = [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
     }
-    Some(Leak {
-        c,
-        sigma: libm::sqrtf(variance),
-    })
+    Some(c)
 }
 
-/// A leak of the vertical channel into the forward one, `x = … + c z`,
-/// and the standard error of `c`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Leak {
-    c: f32,
-    sigma: f32,
-}
-
-/// What the leak's error may leave in a forward bin, `σ_c² I_zz`, against
-/// the forward channel's power there (at least the noise's): more, and the
-/// average's tilt is not scored (a quiet rail at low speed measures `c`
-/// poorly). Measured on `scripts/evaluate_suspension.py`: 0.05 kept the
-/// tilt from most averages at 20 km/h (broken spring 2 not named there in
-/// 1.5 km, a 50 % damper 1 at 2036 m at 40 km/h instead of 1035) and
-/// moved the largest healthy margins by no more than their spread between
-/// runs (67 / 95 / 32 nats on FRA 4 cut at 0.3 m, 20 km/h, for 0.05 / 0.25
-/// / 1).
-pub const TILT_RESIDUAL: f32 = 1.0;
-
-/// The standard error of a leak's `c` that may correct the tilt's bias:
-/// `σ_c g` = 5 mm/s², an eighth of the wander the observer's bias showed
-/// (see [`crate::monitor`]'s tilt bias).
+/// The standard error the leak's `c` must be known to for the average's
+/// tilt to be scored and its bias corrected. What an error leaves in the
+/// forward bands, `σ_c² I_zz`, is a copy of the vertical channel that the
+/// hypotheses' coherences score: on FRA 4 without waves under 0.4 m at
+/// 20 km/h (nothing above 14 Hz to measure `c` on) one average with
+/// `c = 0.025 ± 0.024` named a healthy car's spring 1 broken by 35 000
+/// nats. At 5e-4 the residual is a quarter of the healthy bogie's tilt
+/// power at the bands' top (about `1e-6 I_zz` at 17 Hz), and `σ_c g` =
+/// 5 mm/s² an eighth of the wander the observer's x bias showed (see
+/// [`crate::monitor`]'s tilt bias).
 pub const LEAK_PRECISION: f32 = 5e-4;
 
 /// The model's relative error in each channel's response, as a variance
@@ -796,19 +777,29 @@ pub const LEAK_PRECISION: f32 = 5e-4;
 pub const MODEL_ERROR: f32 = 0.02;
 
 /// One averaged periodogram matrix's Whittle log-likelihood under
-/// `response` (both [`Spectrum`]s per bin), without the constant,
+/// `response` (both [`Spectrum`]s per bin), without the constant, as the
+/// vertical channel's own and the tilt's given the vertical:
 ///
 /// ```text
-/// ℓ = −Σ_k [ln det P_k + tr(P_k⁻¹ Ī_k)],  P_k = a_b R'_k + N I,
-/// R'_k = R_k + MODEL_ERROR · diag R_k,
+/// ℓ = −Σ_k [ln P_zz + Ī_zz/P_zz]                       (level a_b per band)
+///     −Σ_k [ln σ²_k + |X − β_k Z|²‾ / σ²_k]             (level a_k per bin, forward bands)
+/// P = a R' + N I,  R' = R + MODEL_ERROR · diag R,
+/// β = P_xz / P_zz,  σ² = P_xx − |P_xz|² / P_zz,
+/// |X − βZ|²‾ = Ī_xx − 2 Re(β Ī_zx) + |β|² Ī_zz
 /// ```
 ///
-/// the rail's level `a_b` free in each band and put in at the vertical
-/// channel's moment estimate `mean (Ī_zz − N)/R'_zz` (each bin's `Ī_zz − N`
-/// floored at `Ī_zz/1000`): the maximum-likelihood value when the noise is
-/// small (the vertical channel is by far the stronger). The tilt is scored
-/// in the first `forward_bands` bands; above, the vertical channel alone,
-/// `−[ln P_zz + Ī_zz / P_zz]`.
+/// (the joint density factored, `ln det P = ln P_zz + ln σ²`). The
+/// vertical channel's level is free in each band and put in at its moment
+/// estimate `mean (Ī_zz − N)/R'_zz` (each bin's `Ī_zz − N` floored at
+/// `Ī_zz/1000`): the maximum-likelihood value when the noise is small. The
+/// tilt is scored on the vertical channel of its own bin, `a_k = (Ī_zz −
+/// N)/R'_zz` there: what it tells is its transfer from the vertical
+/// channel, `β` and `σ²`, whatever the rail's level. A band's level would
+/// carry into the tilt what the rail lacks in part of a band: on rails
+/// without waves under 0.4–0.7 m (a drop inside a tilt band) the joint
+/// form with the band's level named a healthy car's spring 1 broken by
+/// 25 000–35 000 nats; there the tilt is the noise it reads. In the first
+/// `forward_bands` bands only; above, the vertical channel alone.
 pub fn profile_log_likelihood(
     periodogram: &[Spectrum; BINS],
     response: &[Spectrum; BINS],
@@ -817,33 +808,38 @@ pub fn profile_log_likelihood(
 ) -> f32 {
     let mut total = 0.0;
     let diagonal = 1.0 + MODEL_ERROR;
+    let level_at = |i: &Spectrum, r: &Spectrum| (i[0] - noise).max(1e-3 * i[0]) / (diagonal * r[0]);
     for (band, (i, r)) in periodogram
         .chunks_exact(BAND_BINS)
         .zip(response.chunks_exact(BAND_BINS))
         .enumerate()
     {
-        let level = i
-            .iter()
-            .zip(r)
-            .map(|(i, r)| (i[0] - noise).max(1e-3 * i[0]) / (diagonal * r[0]))
-            .sum::<f32>()
-            / BAND_BINS as f32;
+        let level = i.iter().zip(r).map(|(i, r)| level_at(i, r)).sum::<f32>() / BAND_BINS as f32;
         for (i, r) in i.iter().zip(r) {
             let zz = level * diagonal * r[0] + noise;
-            if band >= forward_bands {
-                total -= libm::logf(zz) + i[0] / zz;
-                continue;
+            total -= libm::logf(zz) + i[0] / zz;
+            if band < forward_bands {
+                total += tilt_given_vertical(i, r, level_at(i, r), noise);
             }
-            let xx = level * diagonal * r[1] + noise;
-            let (zx_re, zx_im) = (level * r[2], level * r[3]);
-            // (Floored: the kernel-smoothed matrix with the bogies' cross
-            // term at its centre need not be exactly positive definite.)
-            let det = (zz * xx - zx_re * zx_re - zx_im * zx_im).max(1e-3 * zz * xx);
-            let trace = (xx * i[0] + zz * i[1] - 2.0 * (zx_re * i[2] + zx_im * i[3])) / det;
-            total -= libm::logf(det) + trace;
         }
     }
     total
+}
+
+/// `−[ln σ² + |X − βZ|²‾ / σ²]` of one bin at rail level `a` (see
+/// [`profile_log_likelihood`]).
+fn tilt_given_vertical(i: &Spectrum, r: &Spectrum, a: f32, noise: f32) -> f32 {
+    let diagonal = 1.0 + MODEL_ERROR;
+    let zz = a * diagonal * r[0] + noise;
+    let xx = a * diagonal * r[1] + noise;
+    // P_xz = a conj(R_zx): β = a (r₂ − i r₃) / P_zz.
+    let cross2 = a * a * (r[2] * r[2] + r[3] * r[3]);
+    // (Floored: the kernel-smoothed matrix with the bogies' cross term at
+    // its centre need not be exactly positive definite.)
+    let sigma2 = (xx - cross2 / zz).max(1e-3 * xx);
+    let re_beta_i = a * (r[2] * i[2] + r[3] * i[3]) / zz;
+    let residual = i[1] - 2.0 * re_beta_i + cross2 / (zz * zz) * i[0];
+    -(libm::logf(sigma2) + residual / sigma2)
 }
 
 #[cfg(test)]
@@ -958,10 +954,7 @@ mod tests {
         // Eight segments, the ADXL355's noise at 250 Hz.
         let noise = 6e-8;
         let got = remove_vertical_leak(&mut mean, 8.0, noise).unwrap();
-        assert!((got.c - c).abs() < 1e-6, "{} against {c}", got.c);
-        let power: f32 = mean[forward..].iter().map(|i| i[0]).sum();
-        let sigma = (noise / (16.0 * power)).sqrt();
-        assert!((got.sigma - sigma).abs() < 1e-3 * sigma);
+        assert!((got - c).abs() < 1e-6, "{got} against {c}");
         for (k, m) in mean.iter().enumerate().take(forward) {
             let want = matrix(z(k), x0(k));
             let cross = (want[0] * want[1]).sqrt();
@@ -1000,10 +993,10 @@ mod tests {
         assert!((model[3] - phi.sin()).abs() < 1e-6);
     }
 
-    /// A leak measured on little vertical power above the forward bands
-    /// (a quiet rail at low speed) would leave more in the forward bins,
-    /// where the vertical channel is strong, than they hold: not removed,
-    /// and the tilt not scored.
+    /// A leak measured on little vertical power above the forward bands (a
+    /// quiet rail at low speed): `σ_c = √(N / 2n Σ I_zz)` = 9e-3, over
+    /// [`LEAK_PRECISION`]: not removed, and the tilt not scored. Twenty
+    /// times the power (σ_c = 2e-3) is still refused, 400 times taken.
     #[test]
     fn a_leak_known_poorly_is_left_alone() {
         let mut mean: [Spectrum; BINS] = core::array::from_fn(|k| {
@@ -1016,6 +1009,15 @@ mod tests {
         let before = mean;
         assert_eq!(remove_vertical_leak(&mut mean, 8.0, 6e-8), None);
         assert_eq!(mean, before);
+        let above = |scale: f32| {
+            let mut m = before;
+            for i in &mut m[FORWARD_BANDS * BAND_BINS..] {
+                *i = i.map(|v| v * scale);
+            }
+            remove_vertical_leak(&mut m, 8.0, 6e-8)
+        };
+        assert_eq!(above(20.0), None);
+        assert_eq!(above(400.0), Some(0.0));
     }
 
     /// The tilt is scored for a board at the bogie's centre height only.

@@ -114,6 +114,28 @@ fn a_rough_rail_at_70_km_h_is_no_suspension_fault() {
     assert_suspension_healthy(&out.summary);
 }
 
+/// A rail without waves under 0.7 m: at 40 km/h nothing above 15.9 Hz,
+/// inside the tilt's top band, and nothing above its bands to measure the
+/// vertical channel's leak into the tilt on. The average's tilt is then not
+/// scored (an imprecise leak removed once named a broken spring 1 here at
+/// 216 m, 5 900 nats); what is left is the vertical channel's step inside a
+/// band (measured: 67 nats after 1 km, 111 after 2.7 km, a false broken
+/// damper 2 there: README, "Suspension health").
+#[test]
+fn a_rail_that_stops_inside_a_tilt_band_is_no_suspension_fault() {
+    let out = monitor(
+        &args_on("fra:5,track_length=1000,seed=3,min_wavelength=0.7", &[]),
+        false,
+    )
+    .unwrap();
+    let s = &out.summary;
+    assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
+    for h in &s.suspension_peaks {
+        let peak = h.peak_margin.unwrap();
+        assert!(peak < 100.0, "{}@{}: {peak} nats", h.element, h.fraction);
+    }
+}
+
 /// A broken `element` on FRA 5 at 40 km/h: named, broken, within 500 m,
 /// its broken hypothesis first after 500 m by more than 100 nats over
 /// healthy and over every other element.
