@@ -8,7 +8,7 @@ element (summary.json `suspension_peaks[].at_500_m`, nats); at 40 km/h over
 Then healthy runs with --mismatch 10 (false alarms), and each hypothesis's
 largest margin over the healthy model on them (what the threshold must
 clear). Last, healthy runs with --mismatch 10 on rails without the short
-waves the generators draw by default (min_wavelength 0.1, 0.2, 0.3 m
+waves the generators draw by default (min_wavelength 0.1, 0.2, 0.3, 0.5, 0.7 m
 instead of 0.05 m): no track standard gives those waves' level, and the
 former observer bank took a rail with fewer of them for a broken damper 1.
 
@@ -99,7 +99,7 @@ def main():
     print("\n| shortest rail wave | healthy runs (--mismatch 10, 3 km) with a suspension event "
           "| largest margin, nats |")
     print("|---|---|---|")
-    for min_wavelength in [0.1, 0.2, 0.3]:
+    for min_wavelength in [0.1, 0.2, 0.3, 0.5, 0.7]:
         hits, n, short = [], 0, {}
         for track in TRACKS:
             for speed in [20, 40, 70]:

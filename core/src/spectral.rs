@@ -441,7 +441,11 @@ struct Scoring {
     segments: f32,
     speed: f32,
     run_m: f32,
-    likelihood: [f32; HYPOTHESES],
+    /// Each hypothesis's log-likelihood in each band.
+    likelihood: [[f32; BANDS]; HYPOTHESES],
+    /// Each band's shape spread under the hypothesis that fits it best (see
+    /// [`band_spread`]).
+    spread: [f32; BANDS],
     next: usize,
 }
 
@@ -605,7 +609,8 @@ impl SpectralHealth {
             segments: n,
             speed: self.epoch_speed,
             run_m: self.epoch_run_m,
-            likelihood: [0.0; HYPOTHESES],
+            likelihood: [[0.0; BANDS]; HYPOTHESES],
+            spread: [f32::INFINITY; BANDS],
             next: 0,
         });
         self.epoch = [[0.0; 4]; BINS];
@@ -624,19 +629,29 @@ impl SpectralHealth {
         // Computed afresh for each average: kept for all thirteen they
         // would take 12 kB of a board's RAM to save it this once an average.
         let response = design.response(h, sc.speed);
-        sc.likelihood[h] = sc.segments
-            * profile_log_likelihood(&sc.mean, &response, design.noise_psd, sc.forward_bands);
+        let (noise, forward) = (design.noise_psd, sc.forward_bands);
+        sc.likelihood[h] = band_log_likelihoods(&sc.mean, &response, noise, forward);
+        for (s, v) in sc.spread.iter_mut().zip(band_spread(&sc.mean, &response)) {
+            *s = s.min(v);
+        }
         sc.next += 1;
         if sc.next < HYPOTHESES {
             return None;
         }
         let sc = self.scoring.take()?;
-        if !sc.likelihood.iter().all(|l| l.is_finite()) {
+        // The same bands for every hypothesis: one left out moves none
+        // against another.
+        let scored: [bool; BANDS] = sc.spread.map(|s| s <= BAND_SHAPE_LIMIT);
+        let likelihood = sc.likelihood.map(|bands| {
+            let kept = bands.iter().zip(&scored).filter(|(_, &k)| k);
+            sc.segments * kept.map(|(l, _)| l).sum::<f32>()
+        });
+        if !likelihood.iter().all(|l| l.is_finite()) {
             // One hypothesis left out would shift every margin: none counts.
             return None;
         }
         let forget = libm::expf(-sc.run_m / design.config.window_m);
-        for (e, &l) in self.evidence.iter_mut().zip(&sc.likelihood) {
+        for (e, &l) in self.evidence.iter_mut().zip(&likelihood) {
             *e = forget * *e + l;
         }
         self.scored_m += sc.run_m;
@@ -791,7 +806,8 @@ pub const MODEL_ERROR: f32 = 0.02;
 /// (the joint density factored, `ln det P = ln P_zz + ln σ²`). The
 /// vertical channel's level is free in each band and put in at its moment
 /// estimate `mean (Ī_zz − N)/R'_zz` (each bin's `Ī_zz − N` floored at
-/// `Ī_zz/1000`): the maximum-likelihood value when the noise is small. The
+/// `Ī_zz/1000`): the maximum-likelihood value when the noise is small.
+/// Only the bands whose bit is set in `bands` are summed. The
 /// tilt is scored on the vertical channel of its own bin, `a_k = (Ī_zz −
 /// N)/R'_zz` there: what it tells is its transfer from the vertical
 /// channel, `β` and `σ²`, whatever the rail's level. A band's level would
@@ -805,8 +821,24 @@ pub fn profile_log_likelihood(
     response: &[Spectrum; BINS],
     noise: f32,
     forward_bands: usize,
+    bands: u16,
 ) -> f32 {
-    let mut total = 0.0;
+    band_log_likelihoods(periodogram, response, noise, forward_bands)
+        .iter()
+        .enumerate()
+        .filter(|(b, _)| bands & (1 << b) != 0)
+        .map(|(_, l)| l)
+        .sum()
+}
+
+/// [`profile_log_likelihood`]'s terms, band by band.
+pub fn band_log_likelihoods(
+    periodogram: &[Spectrum; BINS],
+    response: &[Spectrum; BINS],
+    noise: f32,
+    forward_bands: usize,
+) -> [f32; BANDS] {
+    let mut total = [0.0; BANDS];
     let diagonal = 1.0 + MODEL_ERROR;
     let level_at = |i: &Spectrum, r: &Spectrum| (i[0] - noise).max(1e-3 * i[0]) / (diagonal * r[0]);
     for (band, (i, r)) in periodogram
@@ -817,13 +849,58 @@ pub fn profile_log_likelihood(
         let level = i.iter().zip(r).map(|(i, r)| level_at(i, r)).sum::<f32>() / BAND_BINS as f32;
         for (i, r) in i.iter().zip(r) {
             let zz = level * diagonal * r[0] + noise;
-            total -= libm::logf(zz) + i[0] / zz;
+            total[band] -= libm::logf(zz) + i[0] / zz;
             if band < forward_bands {
-                total += tilt_given_vertical(i, r, level_at(i, r), noise);
+                total[band] += tilt_given_vertical(i, r, level_at(i, r), noise);
             }
         }
     }
     total
+}
+
+/// Every band, a bit each.
+pub const ALL_BANDS: u16 = (1 << BANDS) - 1;
+
+/// How far the vertical channel's power may stray, within one band, from
+/// the shape of the hypothesis that fits it best (see [`band_spread`]) for
+/// the band to be scored. A band's free level takes up a rail spectrum
+/// that is smooth over the band; one that stops or peaks inside it (a rail
+/// without waves under 0.4–0.7 m at 20–40 km/h, or corrugation) leaves
+/// bins of noise and of the window's leakage beside bins of signal, a shape
+/// no hypothesis has and each is scored on by chance: broken dampers were
+/// named on healthy cars at 791–2702 m (107–184 nats). Eight averaged
+/// periodograms spread by 0.35–1.9 of their mean (1 % and 99 %). The
+/// reference is the best-fitting hypothesis's shape, not the healthy one's,
+/// so that a fault's own sharp peak is no reason to leave its band out.
+/// Measured on `scripts/evaluate_suspension.py`: with the healthy shape,
+/// 100 left a false damper 2 on two rails cut at 0.7 m at 20 km/h (7.9 Hz,
+/// 123 nats) and 30 left out a broken damper 1's peak at 70 km/h (named at
+/// 401 m instead of 242); with the best shape, 30 still let damper 2's
+/// explain a cut (120 nats), 10 changed no finding and left no false one
+/// in 75 healthy runs on cut rails (largest margin 49).
+pub const BAND_SHAPE_LIMIT: f32 = 10.0;
+
+/// Each band's spread of `Ī_zz / R_zz`, largest over smallest (infinite if
+/// not finite): 1 for data exactly of `response`'s shape.
+fn band_spread(periodogram: &[Spectrum; BINS], response: &[Spectrum; BINS]) -> [f32; BANDS] {
+    let mut spread = [f32::INFINITY; BANDS];
+    for (s, (i, r)) in spread.iter_mut().zip(
+        periodogram
+            .chunks_exact(BAND_BINS)
+            .zip(response.chunks_exact(BAND_BINS)),
+    ) {
+        let (mut lo, mut hi, mut finite) = (f32::INFINITY, 0.0f32, true);
+        for (i, r) in i.iter().zip(r) {
+            let ratio = i[0] / r[0];
+            finite &= ratio.is_finite();
+            lo = lo.min(ratio);
+            hi = hi.max(ratio);
+        }
+        if finite && lo > 0.0 {
+            *s = hi / lo;
+        }
+    }
+    spread
 }
 
 /// `−[ln σ² + |X − βZ|²‾ / σ²]` of one bin at rail level `a` (see
@@ -1018,6 +1095,29 @@ mod tests {
         };
         assert_eq!(above(20.0), None);
         assert_eq!(above(400.0), Some(0.0));
+    }
+
+    /// A band whose power stops inside it (bins of noise beside bins of
+    /// signal) spreads by its drop; one of the response's shape by 1, a
+    /// 30-fold slope by 30; NaN is infinite.
+    #[test]
+    fn a_band_the_rail_stops_in_spreads_by_its_drop() {
+        let response: [Spectrum; BINS] =
+            core::array::from_fn(|k| [1e-3 / (1 + k) as f32, 0.0, 0.0, 0.0]);
+        let mut data = response.map(|r| r.map(|v| 7.0 * v));
+        for (j, k) in (BAND_BINS..2 * BAND_BINS).enumerate() {
+            data[k][0] *= 1.0 + 29.0 * j as f32 / 3.0;
+        }
+        data[3 * BAND_BINS + 2][0] *= 1e-4;
+        data[3 * BAND_BINS + 3][0] *= 1e-4;
+        data[5 * BAND_BINS][0] = f32::NAN;
+        let spread = band_spread(&data, &response);
+        let near = |a: f32, b: f32| (a - b).abs() <= 1e-3 * b;
+        assert!(near(spread[0], 1.0) && near(spread[1], 30.0), "{spread:?}");
+        assert!(
+            near(spread[3], 1e4) && spread[5].is_infinite(),
+            "{spread:?}"
+        );
     }
 
     /// The tilt is scored for a board at the bogie's centre height only.

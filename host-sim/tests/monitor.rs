@@ -118,9 +118,9 @@ fn a_rough_rail_at_70_km_h_is_no_suspension_fault() {
 /// inside the tilt's top band, and nothing above its bands to measure the
 /// vertical channel's leak into the tilt on. The average's tilt is then not
 /// scored (an imprecise leak removed once named a broken spring 1 here at
-/// 216 m, 5 900 nats); what is left is the vertical channel's step inside a
-/// band (measured: 67 nats after 1 km, 111 after 2.7 km, a false broken
-/// damper 2 there: README, "Suspension health").
+/// 216 m, 5 900 nats), and the band the rail stops in is not scored at all
+/// (scored, 67 nats after 1 km and a false broken damper 2 at 2674 m of
+/// 3 km). Measured: 6 nats.
 #[test]
 fn a_rail_that_stops_inside_a_tilt_band_is_no_suspension_fault() {
     let out = monitor(
@@ -132,7 +132,7 @@ fn a_rail_that_stops_inside_a_tilt_band_is_no_suspension_fault() {
     assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
     for h in &s.suspension_peaks {
         let peak = h.peak_margin.unwrap();
-        assert!(peak < 100.0, "{}@{}: {peak} nats", h.element, h.fraction);
+        assert!(peak < 50.0, "{}@{}: {peak} nats", h.element, h.fraction);
     }
 }
 
