@@ -497,8 +497,9 @@ impl SpectralHealth {
     /// the segment is dropped) at `speed`
     /// (m/s), `dt` s after the last. Returns a new finding to report: a
     /// first fault, another element, or a fraction that moved by more than
-    /// 0.2 from the last report. Bounded cost: a 256-point FFT at a
-    /// segment's end, one hypothesis scored while an average is scored.
+    /// 0.2 from the last report. Bounded cost: a 256-point FFT of each
+    /// channel at a segment's end, one hypothesis scored while an average
+    /// is scored.
     pub fn push(
         &mut self,
         design: &SpectralDesign,
