@@ -808,7 +808,7 @@ pub const MODEL_ERROR: f32 = 0.02;
 /// vertical channel's level is free in each band and put in at its moment
 /// estimate `mean (Ī_zz − N)/R'_zz` (each bin's `Ī_zz − N` floored at
 /// `Ī_zz/1000`): the maximum-likelihood value when the noise is small.
-/// Only the bands whose bit is set in `bands` are summed. The
+/// (The comparison sums only the bands [`BAND_SHAPE_LIMIT`] keeps.) The
 /// tilt is scored on the vertical channel of its own bin, `a_k = (Ī_zz −
 /// N)/R'_zz` there: what it tells is its transfer from the vertical
 /// channel, `β` and `σ²`, whatever the rail's level. A band's level would
@@ -822,13 +822,9 @@ pub fn profile_log_likelihood(
     response: &[Spectrum; BINS],
     noise: f32,
     forward_bands: usize,
-    bands: u16,
 ) -> f32 {
     band_log_likelihoods(periodogram, response, noise, forward_bands)
         .iter()
-        .enumerate()
-        .filter(|(b, _)| bands & (1 << b) != 0)
-        .map(|(_, l)| l)
         .sum()
 }
 
@@ -859,11 +855,8 @@ pub fn band_log_likelihoods(
     total
 }
 
-/// Every band, a bit each.
-pub const ALL_BANDS: u16 = (1 << BANDS) - 1;
-
 /// How far the vertical channel's power may stray, within one band, from
-/// the shape of the hypothesis that fits it best (see [`band_spread`]) for
+/// the shape of the hypothesis that fits it best (see `band_spread`) for
 /// the band to be scored. A band's free level takes up a rail spectrum
 /// that is smooth over the band; one that stops or peaks inside it (a rail
 /// without waves under 0.4–0.7 m at 20–40 km/h, or corrugation) leaves

@@ -8,8 +8,8 @@ use railmon_core::observer::ObserverConfig;
 use railmon_core::presets::AALRT;
 use railmon_core::response::{sensor_response, Mount};
 use railmon_core::spectral::{
-    profile_log_likelihood, SpectralConfig, SpectralDesign, SpectralHealth, Spectrum, ALL_BANDS,
-    BAND_BINS, BINS, FORWARD_BANDS, MODEL_ERROR,
+    profile_log_likelihood, SpectralConfig, SpectralDesign, SpectralHealth, Spectrum, BAND_BINS,
+    BINS, FORWARD_BANDS, MODEL_ERROR,
 };
 use railmon_core::suspension::{self, Finding, HYPOTHESES};
 
@@ -92,13 +92,7 @@ fn the_profile_likelihood_is_whittles_for_two_channels() {
             }
         }
     }
-    let got = f64::from(profile_log_likelihood(
-        &i,
-        &r,
-        0.0,
-        FORWARD_BANDS,
-        ALL_BANDS,
-    ));
+    let got = f64::from(profile_log_likelihood(&i, &r, 0.0, FORWARD_BANDS));
     assert!(
         (got - want).abs() < 1e-4 * want.abs(),
         "{got} against {want}"
@@ -117,7 +111,7 @@ fn a_bands_level_cancels_between_hypotheses() {
         }
     }
     let l = |i: &[Spectrum; BINS], r: &[Spectrum; BINS]| {
-        profile_log_likelihood(i, r, 0.0, FORWARD_BANDS, ALL_BANDS)
+        profile_log_likelihood(i, r, 0.0, FORWARD_BANDS)
     };
     let d = l(&i, &r1) - l(&i, &r2);
     let ds = l(&scaled, &r1) - l(&scaled, &r2);

@@ -67,6 +67,11 @@ fn healthy_run_meets_loose_track_and_comfort_figures() {
 /// `--mismatch 10` runs, 53 over its 45 on rails cut at 0.1-0.3 m; here
 /// under 2).
 fn assert_suspension_healthy(s: &railmon_sim::monitor_cmd::MonitorSummary) {
+    assert_suspension_healthy_within(s, 30.0);
+}
+
+/// The same, no hypothesis more than `limit` nats over healthy.
+fn assert_suspension_healthy_within(s: &railmon_sim::monitor_cmd::MonitorSummary, limit: f32) {
     assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
     assert!(
         s.suspension_scored_m > 0.8 * s.distance_m as f32,
@@ -76,7 +81,7 @@ fn assert_suspension_healthy(s: &railmon_sim::monitor_cmd::MonitorSummary) {
     );
     for h in &s.suspension_peaks {
         let peak = h.peak_margin.unwrap();
-        assert!(peak < 30.0, "{}@{}: {peak} nats", h.element, h.fraction);
+        assert!(peak < limit, "{}@{}: {peak} nats", h.element, h.fraction);
     }
 }
 
@@ -128,12 +133,7 @@ fn a_rail_that_stops_inside_a_tilt_band_is_no_suspension_fault() {
         false,
     )
     .unwrap();
-    let s = &out.summary;
-    assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
-    for h in &s.suspension_peaks {
-        let peak = h.peak_margin.unwrap();
-        assert!(peak < 50.0, "{}@{}: {peak} nats", h.element, h.fraction);
-    }
+    assert_suspension_healthy_within(&out.summary, 50.0);
 }
 
 /// A broken `element` on FRA 5 at 40 km/h: named, broken, within 500 m,
