@@ -27,7 +27,7 @@
 
 use crate::comfort::{ComfortError, Weighting, WeightingDesign, WeightingFilter};
 use crate::event::{Event, EventKind, FloorPoint, ResetReason, SensorFaultKind};
-use crate::model::{self, ModelError};
+use crate::model::{self, ModelError, Vertical6};
 use crate::observer::{
     self, DesignError, Filter, FilterDesign, FloorRows, ObserverConfig, RearInputs, Update, BIAS_X,
     BIAS_Z, FLOOR_POINTS, KNOWN, MEASUREMENTS, STATES, W1, W1_RATE,
@@ -211,10 +211,6 @@ pub struct MonitorDesign {
 impl MonitorDesign {
     /// Designs the monitor (f64; heavy).
     pub fn new(config: &MonitorConfig) -> Result<Self, ConfigError> {
-        let fs = config.sample_rate_hz;
-        if !(100.0..=10_000.0).contains(&fs) {
-            return Err(ConfigError::SampleRate);
-        }
         if !(1.0..=600.0).contains(&config.comfort_interval_s) {
             return Err(ConfigError::ComfortInterval);
         }
@@ -223,29 +219,10 @@ impl MonitorDesign {
         }
         config.health.validate().map_err(ConfigError::Health)?;
         let track = TrackDesign::new(&config.track).map_err(ConfigError::Track)?;
-        let m = model::vertical6(&config.params).map_err(ConfigError::Param)?;
-        let half_wheelbase = config
-            .params
-            .require(Param::BogieHalfWheelbase)
-            .map_err(ConfigError::Param)?;
-        let decimation = libm::round(fs / OBSERVER_RATE_HZ).max(1.0) as u32;
-        let rate = fs / f64::from(decimation);
-        let mut oc = config.observer;
-        oc.mount_x_m = config.mount_x_m.unwrap_or(half_wheelbase);
-        oc.mount_h_m = config.mount_h_m;
-        oc.rate_hz = rate;
-        oc.noise_bandwidth_hz = 0.5 * rate;
+        let (m, oc, decimation) = observer_setup(config)?;
+        let rate = oc.rate_hz;
         let observer = observer::design(&m, &oc).map_err(ConfigError::Observer)?;
-        // The sensor's own noise over the observer's band (the spectral
-        // comparison has no use for the observer's model-error floor: what
-        // vertical6 misses is in every hypothesis alike).
-        let noise = oc.noise_density * libm::sqrt(oc.noise_bandwidth_hz);
-        let mount = Mount {
-            x_m: oc.mount_x_m,
-            h_m: oc.mount_h_m,
-        };
-        let spectral = SpectralDesign::new(&m, &oc, mount, rate, noise, &config.suspension)
-            .map_err(ConfigError::Suspension)?;
+        let spectral = spectral_design(&m, &oc, config)?;
         let floor = observer::floor_rows(&m).map_err(ConfigError::Observer)?;
         let rear_lags_m = [
             (m.wheel_x[0] - m.wheel_x[1]) as f32,
@@ -274,6 +251,54 @@ impl MonitorDesign {
             wk,
         })
     }
+
+    /// The suspension comparison's design alone, as [`MonitorDesign::new`]
+    /// makes it (a fraction of its cost), for studies that need only it.
+    pub fn spectral_only(config: &MonitorConfig) -> Result<SpectralDesign, ConfigError> {
+        let (m, oc, _) = observer_setup(config)?;
+        spectral_design(&m, &oc, config)
+    }
+}
+
+/// The monitor's model of `config`'s vehicle and its observer's settings,
+/// the board's mounting and the observer's rate filled in, and the
+/// decimation to that rate.
+fn observer_setup(config: &MonitorConfig) -> Result<(Vertical6, ObserverConfig, u32), ConfigError> {
+    let fs = config.sample_rate_hz;
+    if !(100.0..=10_000.0).contains(&fs) {
+        return Err(ConfigError::SampleRate);
+    }
+    let m = model::vertical6(&config.params).map_err(ConfigError::Param)?;
+    let half_wheelbase = config
+        .params
+        .require(Param::BogieHalfWheelbase)
+        .map_err(ConfigError::Param)?;
+    let decimation = libm::round(fs / OBSERVER_RATE_HZ).max(1.0) as u32;
+    let rate = fs / f64::from(decimation);
+    let mut oc = config.observer;
+    oc.mount_x_m = config.mount_x_m.unwrap_or(half_wheelbase);
+    oc.mount_h_m = config.mount_h_m;
+    oc.rate_hz = rate;
+    oc.noise_bandwidth_hz = 0.5 * rate;
+    Ok((m, oc, decimation))
+}
+
+/// The suspension comparison's design on `m` with the observer's settings.
+fn spectral_design(
+    m: &Vertical6,
+    oc: &ObserverConfig,
+    config: &MonitorConfig,
+) -> Result<SpectralDesign, ConfigError> {
+    // The sensor's own noise over the observer's band (the spectral
+    // comparison has no use for the observer's model-error floor: what
+    // vertical6 misses is in every hypothesis alike).
+    let noise = oc.noise_density * libm::sqrt(oc.noise_bandwidth_hz);
+    let mount = Mount {
+        x_m: oc.mount_x_m,
+        h_m: oc.mount_h_m,
+    };
+    SpectralDesign::new(m, oc, mount, oc.rate_hz, noise, &config.suspension)
+        .map_err(ConfigError::Suspension)
 }
 
 /// The monitor's latest model-based estimate (one per observer step).
@@ -948,6 +973,22 @@ impl<'d> Monitor<'d> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_spectral_design_alone_is_the_monitors() {
+        let mut config = MonitorConfig::new(crate::presets::AALRT.params, 1000.0);
+        config.mount_h_m = 0.05;
+        let design = MonitorDesign::new(&config).unwrap();
+        assert_eq!(
+            MonitorDesign::spectral_only(&config).unwrap(),
+            design.spectral
+        );
+        config.sample_rate_hz = 50.0;
+        assert_eq!(
+            MonitorDesign::spectral_only(&config),
+            Err(ConfigError::SampleRate)
+        );
+    }
 
     /// The tilt fit against the board's exact projection (`f_x = F sin θ`,
     /// `f_z = F cos θ`): a bogie pitched by θ, its vertical acceleration

@@ -17,6 +17,7 @@ pub mod record_cmd;
 pub mod replay_cmd;
 pub mod rerun_cmd;
 pub mod sensor_model;
+pub mod separability_cmd;
 pub mod sim;
 pub mod simulate_cmd;
 pub mod spectrum;

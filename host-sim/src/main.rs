@@ -49,6 +49,8 @@ enum Command {
     Record(Box<railmon_sim::record_cmd::RecordArgs>),
     /// The sensor board's loop on a recording, on the host: the telemetry frames the firmware must emit from it.
     Replay(railmon_sim::replay_cmd::ReplayArgs),
+    /// Which of bogie 1's suspension faults the board can tell from a healthy car within tolerance, and how soon.
+    Separability(railmon_sim::separability_cmd::SeparabilityArgs),
 }
 
 #[derive(Args)]
@@ -119,6 +121,7 @@ fn main() -> ExitCode {
         Some(Command::Decode(args)) => railmon_sim::decode_cmd::run(args),
         Some(Command::Record(args)) => railmon_sim::record_cmd::run(args),
         Some(Command::Replay(args)) => railmon_sim::replay_cmd::run(args),
+        Some(Command::Separability(args)) => railmon_sim::separability_cmd::run(args),
         None => railmon_sim::main_job::run(&railmon_sim::main_job::default_out()),
     };
     match result {

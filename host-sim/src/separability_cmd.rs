@@ -1,0 +1,353 @@
+//! `railmon separability`: which of bogie 1's suspension faults the board
+//! can tell from a healthy car, and how soon, before any ride.
+//!
+//! For each hypothesised fault ([`railmon_core::suspension`]) and speed, the
+//! evidence per kilometre that the monitor's spectral comparison
+//! ([`railmon_core::spectral`]) expects for it over the healthy hypothesis:
+//! its log-likelihoods of the expected periodogram matrix (Whittle's
+//! likelihood is linear in the periodogram once the band levels are put
+//! in, so in a long average the data is its expectation) of
+//!
+//! - the faulted vehicle itself: the detection rate, and the distance the
+//!   forgotten evidence (`e ← e^{−Δ/W} e + ℓ`, window `W`) takes to reach
+//!   the threshold `T`, `−W ln(1 − T/(rW))` if `rW > T` (else never);
+//! - every healthy vehicle whose parameters are off the design's by the
+//!   tolerance (each corner of the box over the parameters the monitor's
+//!   model depends on): the largest rate is what a healthy car that is not
+//!   the design gives the same fault; `rW ≥ T` is a false alarm in waiting,
+//!   and no threshold then separates the fault from tolerance;
+//!
+//! and, for comparison, the Kullback-Leibler rate of the faulted vehicle's
+//! two channels against the healthy one's with the rail's spectrum known
+//! and the models exact (`tr(A⁻¹T) − ln det(A⁻¹T) − d` per bin, Whittle
+//! 1953; Brockwell & Davis 1991, §10.8): what the likelihood ratio of the
+//! true models would gather. (The monitor's likelihood, its level free per
+//! band and a model error on its diagonal, is not that ratio and can gather
+//! more or less.)
+//!
+//! The rail is the monitor's prior (FRA class 5's level, see
+//! [`railmon_core::observer::ObserverConfig`]); the sensor the ADXL355's
+//! noise at 1 kHz.
+
+use crate::error::{Failure, InputError};
+use crate::output::print_stdout;
+use crate::sensor_model::ADXL355_DEFAULT_ODR_HZ;
+use crate::vehicle::Vehicle;
+use clap::Args;
+use railmon_core::model;
+use railmon_core::monitor::{MonitorConfig, MonitorDesign};
+use railmon_core::params::{Param, VehicleParams};
+use railmon_core::spectral::{SpectralDesign, Spectrum, BAND_BINS, BINS, SEGMENT};
+use railmon_core::suspension::{self, HYPOTHESES};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::PathBuf;
+
+/// Options of `railmon separability`.
+#[derive(Args, Debug, Clone)]
+pub struct SeparabilityArgs {
+    /// Built-in vehicle (aalrt, thesis).
+    #[arg(long, value_name = "NAME", conflicts_with = "vehicle")]
+    pub preset: Option<String>,
+    /// Vehicle file (TOML, SI units).
+    #[arg(long, value_name = "FILE")]
+    pub vehicle: Option<PathBuf>,
+    /// Speeds, km/h, comma-separated.
+    #[arg(long, default_value = "20,40,70", value_name = "LIST")]
+    pub speeds: String,
+    /// How far a healthy vehicle's masses, inertias, stiffnesses and
+    /// dampings may be off the design's, percent.
+    #[arg(long, default_value_t = 10.0, value_name = "PCT")]
+    pub tolerance: f64,
+    /// Print JSON lines instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// One fault at one speed.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Row {
+    pub speed_kmh: f64,
+    /// Named as in `--fault`.
+    pub element: String,
+    pub fraction: f32,
+    /// Expected evidence for the fault over healthy when it is there, nats/km.
+    pub detection_nats_per_km: f64,
+    /// The same when the tilt is not scored (its leak unmeasured, or a board
+    /// off the bogie's centre height), nats/km.
+    pub vertical_only_nats_per_km: f64,
+    /// The true models' likelihood ratio with the rail's spectrum known, nats/km.
+    pub known_rail_nats_per_km: f64,
+    /// Where the forgotten evidence reaches the threshold, m (`None`: never).
+    pub detected_at_m: Option<f64>,
+    /// The most a healthy vehicle within the tolerance gives the fault, nats/km.
+    pub healthy_worst_nats_per_km: f64,
+    /// The threshold separates the fault from every such healthy vehicle.
+    pub separable: bool,
+}
+
+/// The masses, inertias, stiffnesses and dampings the monitor's model
+/// (vertical6) changes with.
+fn model_params(params: &VehicleParams) -> Result<Vec<Param>, Failure> {
+    let nominal = model::vertical6(params).map_err(|e| Failure::Other(e.to_string()))?;
+    let mut out = Vec::new();
+    for p in Param::ALL {
+        let key = p.key();
+        let physical = ["mass", "inertia", "stiffness", "damping"]
+            .iter()
+            .any(|w| key.contains(w));
+        if !physical || params.get(p).is_none() {
+            continue;
+        }
+        let m =
+            model::vertical6(&params.scaled(p, 1.1)).map_err(|e| Failure::Other(e.to_string()))?;
+        if m.mass != nominal.mass
+            || m.stiffness() != nominal.stiffness()
+            || m.damping() != nominal.damping()
+        {
+            out.push(p);
+        }
+    }
+    Ok(out)
+}
+
+fn design(params: VehicleParams) -> Result<SpectralDesign, Failure> {
+    let config = MonitorConfig::new(params, ADXL355_DEFAULT_ODR_HZ);
+    MonitorDesign::spectral_only(&config)
+        .map_err(|e| Failure::Other(format!("monitor design: {e}")))
+}
+
+/// The expected periodogram matrix of `truth`'s hypothesis `h`: the rail's
+/// level in time times its response, plus the sensor's noise.
+fn expected(truth: &SpectralDesign, h: usize, speed: f32, level: f32) -> [Spectrum; BINS] {
+    truth.response(h, speed).map(|[zz, xx, re, im]| {
+        [
+            level * zz + truth.noise_psd,
+            level * xx + truth.noise_psd,
+            level * re,
+            level * im,
+        ]
+    })
+}
+
+/// The Kullback-Leibler divergence per periodogram of `t` from `a` (both
+/// expected periodogram matrices), the tilt in the first `forward` bands.
+fn divergence(t: &[Spectrum; BINS], a: &[Spectrum; BINS], forward: usize) -> f64 {
+    let mut total = 0.0;
+    for (k, (t, a)) in t.iter().zip(a).enumerate() {
+        let [tz, tx, tr, ti] = t.map(f64::from);
+        let [az, ax, ar, ai] = a.map(f64::from);
+        if k >= forward * BAND_BINS {
+            total += tz / az - (tz / az).ln() - 1.0;
+            continue;
+        }
+        // 2×2 Hermitian: A⁻¹ = adj(A)/det A; tr(A⁻¹T) and det T / det A.
+        let det_a = az * ax - (ar * ar + ai * ai);
+        let det_t = tz * tx - (tr * tr + ti * ti);
+        let trace = (ax * tz + az * tx - 2.0 * (ar * tr + ai * ti)) / det_a;
+        total += trace - (det_t / det_a).ln() - 2.0;
+    }
+    total
+}
+
+fn parse_speeds(text: &str) -> Result<Vec<f64>, InputError> {
+    text.split(',')
+        .map(|s| {
+            let v: f64 = s
+                .trim()
+                .parse()
+                .map_err(|_| InputError::option("--speeds", format!("'{s}' is not a number")))?;
+            if v.is_finite() && (5.0..=200.0).contains(&v) {
+                Ok(v)
+            } else {
+                Err(InputError::option(
+                    "--speeds",
+                    format!("{v} km/h is not in [5, 200]"),
+                ))
+            }
+        })
+        .collect()
+}
+
+/// Every row, speed by speed.
+pub fn rows(
+    params: &VehicleParams,
+    speeds_kmh: &[f64],
+    tolerance_pct: f64,
+) -> Result<Vec<Row>, Failure> {
+    let nominal = design(*params)?;
+    let varied = model_params(params)?;
+    // (A box of no width has one corner.)
+    let count = if tolerance_pct > 0.0 {
+        1u32 << varied.len()
+    } else {
+        1
+    };
+    let corners = (0..count)
+        .into_par_iter()
+        .map(|corner| {
+            let mut p = *params;
+            for (i, &param) in varied.iter().enumerate() {
+                let sign = if corner >> i & 1 == 1 { 1.0 } else { -1.0 };
+                p = p.scaled(param, 1.0 + sign * tolerance_pct / 100.0);
+            }
+            design(p)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let prior = MonitorConfig::new(*params, ADXL355_DEFAULT_ODR_HZ).observer;
+    let config = nominal.config;
+    let mut out = Vec::new();
+    for &kmh in speeds_kmh {
+        let v = kmh / 3.6;
+        let speed = v as f32;
+        let level = (prior.track_level * 2.0 * std::f64::consts::PI / v) as f32;
+        let per_km = 1000.0 / (SEGMENT as f64 / f64::from(nominal.rate_hz) * v);
+        let evidence = |periodogram: &[Spectrum; BINS], h: usize, forward: usize| {
+            let l = nominal.log_likelihoods(periodogram, speed, forward);
+            f64::from(l[h] - l[0]) * per_km
+        };
+        let forward = nominal.forward_bands;
+        let healthy = expected(&nominal, 0, speed, level);
+        let healthy_corners: Vec<_> = corners
+            .iter()
+            .map(|c| expected(c, 0, speed, level))
+            .collect();
+        for h in 1..HYPOTHESES {
+            let Some((element, fraction)) = suspension::hypothesis(h) else {
+                continue;
+            };
+            let faulted = expected(&nominal, h, speed, level);
+            let rate = evidence(&faulted, h, forward);
+            let worst = healthy_corners
+                .iter()
+                .map(|c| evidence(c, h, forward))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let window_km = f64::from(config.window_m) / 1000.0;
+            let threshold = f64::from(config.threshold);
+            let detected_at_m = (rate * window_km > threshold)
+                .then(|| -f64::from(config.window_m) * (1.0 - threshold / (rate * window_km)).ln());
+            out.push(Row {
+                speed_kmh: kmh,
+                element: element.name().to_string(),
+                fraction,
+                detection_nats_per_km: rate,
+                vertical_only_nats_per_km: evidence(&faulted, h, 0),
+                known_rail_nats_per_km: divergence(&faulted, &healthy, nominal.forward_bands)
+                    * per_km,
+                detected_at_m,
+                healthy_worst_nats_per_km: worst,
+                separable: detected_at_m.is_some() && worst * window_km < threshold,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The rows as a table.
+pub fn table(rows: &[Row], tolerance_pct: f64) -> String {
+    let mut s = format!(
+        "Expected evidence for each fault over healthy, nats/km (the monitor's comparison; known rail: the \
+         true models' likelihood ratio with the rail's spectrum known); detected: where it passes the threshold; healthy ±{tolerance_pct} %: the most a \
+         healthy vehicle within tolerance gives the same fault.\n\n\
+         {:>6}  {:<20} {:>8} {:>10} {:>10} {:>10} {:>10} {:>12}  {}\n",
+        "km/h", "element", "fraction", "detection", "vertical", "known rail", "detected", "healthy±", "separable"
+    );
+    for r in rows {
+        let at = r
+            .detected_at_m
+            .map_or("never".to_string(), |m| format!("{m:.0} m"));
+        s += &format!(
+            "{:>6.0}  {:<20} {:>8.2} {:>10.1} {:>10.1} {:>10.1} {:>10} {:>12.1}  {}\n",
+            r.speed_kmh,
+            r.element,
+            r.fraction,
+            r.detection_nats_per_km,
+            r.vertical_only_nats_per_km,
+            r.known_rail_nats_per_km,
+            at,
+            r.healthy_worst_nats_per_km,
+            if r.separable { "yes" } else { "no" }
+        );
+    }
+    s
+}
+
+/// Runs `railmon separability`.
+pub fn run(args: &SeparabilityArgs) -> Result<(), Failure> {
+    let vehicle = Vehicle::choose(args.preset.as_deref(), args.vehicle.as_ref())?;
+    let speeds = parse_speeds(&args.speeds)?;
+    if !(args.tolerance.is_finite() && (0.0..=50.0).contains(&args.tolerance)) {
+        return Err(InputError::option("--tolerance", "must be in [0, 50] percent").into());
+    }
+    let rows = rows(&vehicle.params, &speeds, args.tolerance)?;
+    if args.json {
+        let mut text = String::new();
+        for r in &rows {
+            text += &serde_json::to_string(r).map_err(|e| Failure::Other(e.to_string()))?;
+            text.push('\n');
+        }
+        print_stdout(&text)
+    } else {
+        print_stdout(&table(&rows, args.tolerance))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn flat(zz: f32, xx: f32, re: f32, im: f32) -> [Spectrum; BINS] {
+        [[zz, xx, re, im]; BINS]
+    }
+
+    #[test]
+    fn divergence_is_zero_between_equal_spectra() {
+        let a = flat(2.0, 3.0, 0.5, -0.7);
+        assert!(divergence(&a, &a, 2).abs() < 1e-9);
+    }
+
+    #[test]
+    fn divergence_of_independent_channels_is_each_channels_own() {
+        // Scalar exponential periodograms: r − 1 − ln r per channel.
+        let (t, a) = (flat(3.0, 0.5, 0.0, 0.0), flat(1.0, 1.0, 0.0, 0.0));
+        let per_bin = |r: f64| r - 1.0 - r.ln();
+        let forward = 2 * BAND_BINS;
+        let expected = BINS as f64 * per_bin(3.0) + forward as f64 * per_bin(0.5);
+        assert!((divergence(&t, &a, 2) - expected).abs() < 1e-6 * expected);
+    }
+
+    #[test]
+    fn divergence_counts_a_coherence_the_other_lacks() {
+        // Unit channels with a complex correlation ρ against independent
+        // ones: tr T − ln det T − 2 = −ln(1 − |ρ|²).
+        let (re, im) = (0.6f32, -0.3f32);
+        let t = flat(1.0, 1.0, re, im);
+        let a = flat(1.0, 1.0, 0.0, 0.0);
+        let rho2 = f64::from(re * re + im * im);
+        let expected = -(1.0 - rho2).ln() * BAND_BINS as f64;
+        assert!((divergence(&t, &a, 1) - expected).abs() < 1e-6);
+    }
+
+    #[test]
+    fn speeds_are_checked() {
+        assert_eq!(parse_speeds("20, 40").unwrap(), vec![20.0, 40.0]);
+        for bad in ["", "forty", "0", "40,nan", "500"] {
+            assert!(parse_speeds(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_parameters_varied_are_the_models_own() {
+        let keys: Vec<_> = model_params(&railmon_core::presets::AALRT.params)
+            .unwrap()
+            .iter()
+            .map(|p| p.key())
+            .collect();
+        // vertical6: carbody and bogies (bounce, pitch) on the primary and
+        // secondary vertical elements; the wheelsets are its inputs.
+        assert_eq!(keys.len(), 8, "{keys:?}");
+        assert!(keys
+            .iter()
+            .all(|k| !k.contains("wheelset") && !k.contains("longitudinal")));
+    }
+}

@@ -1,0 +1,115 @@
+//! `railmon separability` as a user runs it, on the AALRT car.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn railmon(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_railmon"))
+        .args(args)
+        .output()
+        .expect("railmon runs")
+}
+
+fn rows(args: &[&str]) -> Vec<Value> {
+    let out = railmon(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn row<'a>(rows: &'a [Value], element: &str, fraction: f64) -> &'a Value {
+    rows.iter()
+        .find(|r| {
+            r["element"] == element && (r["fraction"].as_f64().unwrap() - fraction).abs() < 1e-6
+        })
+        .unwrap_or_else(|| panic!("{element} at {fraction}"))
+}
+
+fn num(r: &Value, key: &str) -> f64 {
+    r[key].as_f64().unwrap_or_else(|| panic!("{key} in {r}"))
+}
+
+const PRIMARY: [&str; 4] = [
+    "primary.spring.1",
+    "primary.damper.1",
+    "primary.spring.2",
+    "primary.damper.2",
+];
+
+#[test]
+fn the_bogie_board_tells_the_primary_elements_but_not_the_secondary_spring() {
+    let rows = rows(&["separability", "--speeds", "40", "--json"]);
+    assert_eq!(rows.len(), 12, "six elements at two fractions");
+    for r in &rows {
+        // A fault gives itself evidence, and a broken element more than a
+        // half one.
+        assert!(num(r, "detection_nats_per_km") > 0.0, "{r}");
+        assert!(num(r, "known_rail_nats_per_km") > 0.0, "{r}");
+    }
+    for element in PRIMARY
+        .iter()
+        .chain(&["secondary.spring.1", "secondary.damper.1"])
+    {
+        let (half, broken) = (row(&rows, element, 0.5), row(&rows, element, 0.05));
+        assert!(
+            num(broken, "detection_nats_per_km") > num(half, "detection_nats_per_km"),
+            "{element}"
+        );
+    }
+    // Issue 5's figure in expectation: each broken primary element within
+    // 500 m at 40 km/h, and no healthy car within ±10 % looks like it.
+    for element in PRIMARY {
+        let r = row(&rows, element, 0.05);
+        assert!(r["separable"].as_bool().unwrap(), "{r}");
+        assert!(num(r, "detected_at_m") < 500.0, "{r}");
+        assert!(num(r, "healthy_worst_nats_per_km") < 0.0, "{r}");
+    }
+    // The secondary spring acts at the bogie's centre, where at the bogie
+    // modes its force is small beside the primary's: some healthy car
+    // within ±10 % gives its broken hypothesis as much as the fault itself
+    // does, and even the true models with the rail known gather little.
+    let spring = row(&rows, "secondary.spring.1", 0.05);
+    assert!(!spring["separable"].as_bool().unwrap(), "{spring}");
+    assert!(
+        num(spring, "healthy_worst_nats_per_km") > 0.5 * num(spring, "detection_nats_per_km"),
+        "{spring}"
+    );
+    assert!(num(spring, "known_rail_nats_per_km") < 100.0, "{spring}");
+}
+
+#[test]
+fn a_healthy_car_that_is_the_design_gives_no_fault_evidence() {
+    // Tolerance 0: the healthy car is the design; the comparison's own
+    // hypothesis fits its expected periodogram best.
+    let rows = rows(&[
+        "separability",
+        "--speeds",
+        "70",
+        "--tolerance",
+        "0",
+        "--json",
+    ]);
+    for r in &rows {
+        assert!(num(r, "healthy_worst_nats_per_km") < 0.0, "{r}");
+    }
+}
+
+#[test]
+fn bad_options_are_named() {
+    for (args, option) in [
+        (&["separability", "--speeds", "40,fast"][..], "--speeds"),
+        (&["separability", "--tolerance", "60"][..], "--tolerance"),
+    ] {
+        let out = railmon(args);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(option), "{err}");
+    }
+}
