@@ -30,6 +30,7 @@
 //! noise at 1 kHz.
 
 use crate::error::{Failure, InputError};
+use crate::monitor_run::is_physical;
 use crate::output::print_stdout;
 use crate::sensor_model::ADXL355_DEFAULT_ODR_HZ;
 use crate::vehicle::Vehicle;
@@ -92,11 +93,7 @@ fn model_params(params: &VehicleParams) -> Result<Vec<Param>, Failure> {
     let nominal = model::vertical6(params).map_err(|e| Failure::Other(e.to_string()))?;
     let mut out = Vec::new();
     for p in Param::ALL {
-        let key = p.key();
-        let physical = ["mass", "inertia", "stiffness", "damping"]
-            .iter()
-            .any(|w| key.contains(w));
-        if !physical || params.get(p).is_none() {
+        if !is_physical(p) || params.get(p).is_none() {
             continue;
         }
         let m =
