@@ -1,4 +1,4 @@
-//! The on-board observer: a steady-state Kalman filter on the [`vertical6`]
+//! The on-board observer: a steady-state Kalman filter on the [`vertical6`](crate::model::vertical6)
 //! model, augmented with track-input states (a shaping filter fitted to track
 //! spectra) and accelerometer biases, its gains scheduled by speed.
 //!

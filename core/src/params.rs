@@ -201,7 +201,7 @@ impl VehicleParams {
         }
     }
 
-    /// The set with these values, indexed by [`Param::index`] (for baked
+    /// The set with these values, indexed by `Param::index` (for baked
     /// designs: see the `bake` feature).
     pub const fn from_values(values: [Option<f64>; Param::COUNT]) -> Self {
         Self { values }
