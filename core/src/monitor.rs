@@ -433,8 +433,8 @@ pub struct Monitor<'d> {
     /// The sensor checks had a bias step raised at the last sample.
     bias_step: bool,
     /// The forward axis's bias as the tilt fit takes it off, m/s²: the
-    /// observer's until the suspension comparison has measured the leak
-    /// it leaves (see [`Monitor::tilt_bias`]).
+    /// observer's until the suspension comparison takes the tilt, then
+    /// fixed but for the leaks it measures (see [`Monitor::tilt_bias`]).
     tilt_bias: Option<f32>,
     /// Observer steps in a row without a usable measurement.
     blind_steps: u32,
@@ -704,12 +704,14 @@ impl<'d> Monitor<'d> {
     /// and its square, which it cannot and which spreads the vertical
     /// spectrum over the forward one (the observer's bias, which wanders by
     /// some 0.04 m/s² on FRA 4 at 70 km/h, gave a healthy car a broken
-    /// spring 1 by 400 nats). So each measured leak corrects the bias. A
+    /// spring 1 by 400 nats). So the bias is held from the comparison's
+    /// first tilt on, and each leak it knows corrects it. A
     /// grade or a tilted mounting does not leak (the fit divides it out);
     /// the part's offset does, and so does the train's own longitudinal
     /// acceleration, which the 1 % speed spread allowed over an average
-    /// bounds at about 0.03 m/s² (taken with the offset, and followed
-    /// average by average).
+    /// bounds at about 0.03 m/s²: an average whose speed moves that much is
+    /// scored with its own leak and corrects nothing (see
+    /// [`crate::spectral`]'s leak estimate).
     pub fn tilt_bias(&self) -> f32 {
         self.tilt_bias
             .unwrap_or_else(|| self.filter.filtered()[BIAS_X])
@@ -869,6 +871,11 @@ impl<'d> Monitor<'d> {
             .zip(tilt)
             .filter(|_| settled)
             .map(|(y, tilt)| [y[0], tilt]);
+        if channels.is_some() && self.tilt_bias.is_none() {
+            // Fixed from the comparison's first tilt on, so that the leaks
+            // it measures over many averages are one bias's.
+            self.tilt_bias = Some(self.filter.filtered()[BIAS_X]);
+        }
         let finding = self
             .suspension
             .push(&self.design.spectral, channels, speed, dt);

@@ -37,7 +37,8 @@
 //! [`FORWARD_BANDS`], where the pitch is the forward axis's main reading,
 //! after the part of it that is a copy of the vertical channel (a bias
 //! error) is taken off (`remove_vertical_leak`), and only when that part
-//! is known well enough.
+//! is known well enough (from one average, or pooled over steady ones:
+//! `LeakEstimate`).
 //!
 //! The periodograms are of [`SEGMENT`] observer-rate samples (block means
 //! and the blocks' tilt fits, Hann window, the mean removed); `n` up to [`EPOCH_SEGMENTS`] of them at
@@ -446,9 +447,11 @@ pub struct SpectralHealth {
     scored_m: f32,
     reported: Option<Finding>,
     scoring: Option<Scoring>,
-    /// The last average's leak of the vertical channel into the forward
-    /// one, not yet taken (see [`remove_vertical_leak`]).
+    /// The leak of the vertical channel into the forward one as known
+    /// after the last steady average, not yet taken (see
+    /// [`measure_vertical_leak`]).
     leak: Option<f32>,
+    leak_estimate: LeakEstimate,
 }
 
 /// An average being scored, one hypothesis per sample (a board's sample
@@ -494,6 +497,10 @@ impl SpectralHealth {
             reported: None,
             scoring: None,
             leak: None,
+            leak_estimate: LeakEstimate {
+                c: 0.0,
+                information: 0.0,
+            },
         }
     }
 
@@ -617,10 +624,22 @@ impl SpectralHealth {
         }
         let n = f32::from(self.epoch_segments);
         let mut mean = self.epoch.map(|e| e.map(|v| v / n));
+        let duration_s = n * SEGMENT as f32 / design.rate_hz;
+        let (lo, hi) = self.epoch_range;
+        let steady = hi - lo <= 0.5 * LEAK_PRECISION * crate::GRAVITY as f32 * duration_s;
+        let keep = libm::expf(-duration_s / LEAK_MEMORY_S);
         let leak = (design.forward_bands > 0)
-            .then(|| remove_vertical_leak(&mut mean, n, design.noise_psd))
-            .flatten();
-        self.leak = leak.or(self.leak);
+            .then(|| measure_vertical_leak(&mean, n, design.noise_psd))
+            .flatten()
+            .and_then(|m| self.leak_estimate.update(m, steady, keep));
+        if let Some(c) = leak {
+            remove_vertical_leak(&mut mean, c);
+            // (An unsteady average's leak is partly the train's
+            // acceleration, not the bias's.)
+            if steady {
+                self.leak = Some(c);
+            }
+        }
         self.scoring = Some(Scoring {
             mean,
             forward_bands: if leak.is_some() {
@@ -726,11 +745,14 @@ impl SpectralHealth {
         self.scored_m
     }
 
-    /// The leak `c` of the vertical channel into the forward one that the
-    /// last average measured (`x = … + c z`), once: the board's tilt fit
-    /// corrects its bias by it ([`crate::monitor`]).
+    /// The leak `c` of the vertical channel into the forward one (`x = … +
+    /// c z`) as known after the last steady average, once: the board's tilt
+    /// fit corrects its bias by it ([`crate::monitor`]), so the leak left
+    /// is relative to the corrected bias.
     pub fn take_leak(&mut self) -> Option<f32> {
-        self.leak.take()
+        let c = self.leak.take()?;
+        self.leak_estimate.c -= c;
+        Some(c)
     }
 
     /// The last finding reported.
@@ -761,37 +783,82 @@ fn windowed_spectrum<'a>(
 /// `−(δ/g) a_z` and its square), and the leak is measured there.
 pub const FORWARD_BANDS: usize = 4;
 
-/// Takes off the forward channel what is a fixed multiple `c` of the
+/// The forward channel's part that is a fixed multiple `c` of the
 /// vertical one: an error `δ` in the forward axis's bias, which the tilt
 /// fit divides by the vertical reading `g + a_z`, leaves `−(δ/g) a_z`
 /// (and so does the train's longitudinal acceleration; a grade does not,
-/// the fit divides it out). `c` is the forward
+/// the fit divides it out). One average measures `c` as the forward
 /// channel's least-squares fit on the vertical one above the forward bands,
 /// `Σ Re I_zx / Σ I_zz`, where the pitch is a thousandth of the leak's
 /// (healthy AALRT at 70 km/h on FRA 4: a leak of `2.5e-3 z` made a broken
-/// spring 1 by 1700 nats in 1.3 km); in the forward bands `X − cZ`:
-/// `I_xx − 2c Re I_zx + c² I_zz`, `I_zx − c I_zz`.
-///
-/// `None`, and nothing taken off, when `c` is not known to
-/// [`LEAK_PRECISION`] from `segments` periodograms with noise `noise`
-/// ((m/s²)²/Hz) on the forward channel: its standard error is
-/// `σ_c = √(N / 2n Σ I_zz)`.
-fn remove_vertical_leak(mean: &mut [Spectrum; BINS], segments: f32, noise: f32) -> Option<f32> {
-    let forward = FORWARD_BANDS * BAND_BINS;
-    let above = &mean[forward..];
+/// spring 1 by 1700 nats in 1.3 km), with information `1/σ_c² = 2n Σ I_zz
+/// / N` from `segments` periodograms with noise `noise` ((m/s²)²/Hz) on the
+/// forward channel. `None` when not finite.
+fn measure_vertical_leak(
+    mean: &[Spectrum; BINS],
+    segments: f32,
+    noise: f32,
+) -> Option<LeakEstimate> {
+    let above = &mean[FORWARD_BANDS * BAND_BINS..];
     let cross: f32 = above.iter().map(|i| i[2]).sum();
     let power: f32 = above.iter().map(|i| i[0]).sum();
-    let c = cross / power;
-    let variance = noise / (2.0 * segments * power);
-    if !(c.is_finite() && variance <= LEAK_PRECISION * LEAK_PRECISION) {
-        return None;
-    }
-    for i in &mut mean[..forward] {
+    let estimate = LeakEstimate {
+        c: cross / power,
+        information: 2.0 * segments * power / noise,
+    };
+    (estimate.c.is_finite() && estimate.information.is_finite()).then_some(estimate)
+}
+
+/// Takes the leak `c` off the forward bands: `X − cZ`, so `I_xx − 2c Re
+/// I_zx + c² I_zz` and `I_zx − c I_zz`.
+fn remove_vertical_leak(mean: &mut [Spectrum; BINS], c: f32) {
+    for i in &mut mean[..FORWARD_BANDS * BAND_BINS] {
         let [zz, xx, re, im] = *i;
         *i = [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
     }
-    Some(c)
 }
+
+/// The leak over the steady averages since the tilt's bias was learnt,
+/// each weighted by its information and forgotten over [`LEAK_MEMORY_S`]:
+/// the bias is one constant over them, so at 20 km/h, where one average
+/// on FRA 5 knows `c` to about 1e-3, four together know it to
+/// [`LEAK_PRECISION`]. An average is steady when the train's own
+/// acceleration, which leaks like a bias but changes from one average to
+/// the next, leaks at most half of [`LEAK_PRECISION`] in it: its segments'
+/// speeds within `LEAK_PRECISION g T / 2` over its length `T` (0.02 m/s at
+/// 8.2 s). Another average is taken by its own measurement alone and not
+/// combined.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct LeakEstimate {
+    /// `x = … + c z`, relative to the bias the board's tilt fit takes off.
+    c: f32,
+    /// `1 / σ_c²`.
+    information: f32,
+}
+
+impl LeakEstimate {
+    /// Combines one average's measurement (`steady`: see above; `keep`: the
+    /// share of the earlier information left); the leak to take off that
+    /// average if it is known to [`LEAK_PRECISION`].
+    fn update(&mut self, measured: LeakEstimate, steady: bool, keep: f32) -> Option<f32> {
+        let known = |e: &LeakEstimate| e.information * LEAK_PRECISION * LEAK_PRECISION >= 1.0;
+        if !steady {
+            return known(&measured).then_some(measured.c);
+        }
+        let earlier = self.information * keep;
+        let information = earlier + measured.information;
+        *self = LeakEstimate {
+            c: (earlier * self.c + measured.information * measured.c) / information,
+            information,
+        };
+        known(self).then_some(self.c)
+    }
+}
+
+/// How long a measured leak is remembered, s: the part's offset drifts
+/// with temperature (ADXL355: ±0.15 mg/°C typical, `c` 1.5e-4 per °C), a
+/// bogie's enclosure by well under a degree in this time.
+pub const LEAK_MEMORY_S: f32 = 300.0;
 
 /// The standard error the leak's `c` must be known to for the average's
 /// tilt to be scored and its bias corrected. What an error leaves in the
@@ -1045,8 +1112,9 @@ mod tests {
         });
         // Eight segments, the ADXL355's noise at 250 Hz.
         let noise = 6e-8;
-        let got = remove_vertical_leak(&mut mean, 8.0, noise).unwrap();
-        assert!((got - c).abs() < 1e-6, "{got} against {c}");
+        let got = measure_vertical_leak(&mean, 8.0, noise).unwrap();
+        assert!((got.c - c).abs() < 1e-6, "{} against {c}", got.c);
+        remove_vertical_leak(&mut mean, got.c);
         for (k, m) in mean.iter().enumerate().take(forward) {
             let want = matrix(z(k), x0(k));
             let cross = (want[0] * want[1]).sqrt();
@@ -1086,30 +1154,107 @@ mod tests {
     }
 
     /// A leak measured on little vertical power above the forward bands (a
-    /// quiet rail at low speed): `σ_c = √(N / 2n Σ I_zz)` = 9e-3, over
-    /// [`LEAK_PRECISION`]: not removed, and the tilt not scored. Twenty
+    /// quiet rail at low speed): `σ_c = √(N / 2n Σ I_zz)` = 9.2e-3, over
+    /// [`LEAK_PRECISION`]: not taken off, and the tilt not scored. Twenty
     /// times the power (σ_c = 2e-3) is still refused, 400 times taken.
     #[test]
     fn a_leak_known_poorly_is_left_alone() {
-        let mut mean: [Spectrum; BINS] = core::array::from_fn(|k| {
+        let quiet: [Spectrum; BINS] = core::array::from_fn(|k| {
             if k < FORWARD_BANDS * BAND_BINS {
                 [1e-2, 1e-7, 1e-6, 0.0]
             } else {
                 [1e-6, 1e-7, 0.0, 0.0]
             }
         });
-        let before = mean;
-        assert_eq!(remove_vertical_leak(&mut mean, 8.0, 6e-8), None);
-        assert_eq!(mean, before);
-        let above = |scale: f32| {
-            let mut m = before;
+        let alone = |scale: f32| {
+            let mut m = quiet;
             for i in &mut m[FORWARD_BANDS * BAND_BINS..] {
                 *i = i.map(|v| v * scale);
             }
-            remove_vertical_leak(&mut m, 8.0, 6e-8)
+            let measured = measure_vertical_leak(&m, 8.0, 6e-8).unwrap();
+            let sigma = 1.0 / measured.information.sqrt();
+            let taken = LeakEstimate::default().update(measured, true, 1.0);
+            (sigma, taken)
         };
-        assert_eq!(above(20.0), None);
-        assert_eq!(above(400.0), Some(0.0));
+        let (sigma, taken) = alone(1.0);
+        assert!((sigma - 9.23e-3).abs() < 1e-5, "{sigma}");
+        assert_eq!(taken, None);
+        assert_eq!(alone(20.0).1, None);
+        assert_eq!(alone(400.0).1, Some(0.0));
+    }
+
+    /// Steady averages combine as the information-weighted mean, the
+    /// earlier ones' information kept by the given share: four at `σ_c` =
+    /// 1e-3 (20 km/h on FRA 5) know the leak to 5e-4, where one does not.
+    #[test]
+    fn steady_averages_pool_their_leaks() {
+        let one = |c: f32| LeakEstimate {
+            c,
+            information: 1e6,
+        };
+        let mut pooled = LeakEstimate::default();
+        let cs = [2e-3f32, -1e-3, 5e-4, 1.5e-3];
+        let taken: [Option<f32>; 4] =
+            core::array::from_fn(|i| pooled.update(one(cs[i]), true, 1.0));
+        assert_eq!(&taken[..3], &[None, None, None]);
+        let mean = cs.iter().sum::<f32>() / 4.0;
+        assert!((taken[3].unwrap() - mean).abs() < 1e-9, "{taken:?}");
+        assert!((pooled.information - 4e6).abs() < 1.0);
+        // Forgetting: half the earlier information kept, the newest counts
+        // for a third.
+        let mut e = LeakEstimate {
+            c: 0.0,
+            information: 4e6,
+        };
+        e.update(one(3e-3), true, 0.5);
+        assert!(
+            (e.c - 1e-3).abs() < 1e-9 && (e.information - 3e6).abs() < 1.0,
+            "{e:?}"
+        );
+    }
+
+    /// An average whose speed moved is scored on its own leak and leaves
+    /// the pooled one alone (the train's acceleration leaks like a bias that
+    /// changes from one average to the next).
+    #[test]
+    fn an_unsteady_average_keeps_its_own_leak() {
+        let mut pooled = LeakEstimate {
+            c: 1e-4,
+            information: 5e6,
+        };
+        let before = pooled;
+        let own = LeakEstimate {
+            c: 3e-3,
+            information: 5e6,
+        };
+        assert_eq!(pooled.update(own, false, 1.0), Some(3e-3));
+        assert_eq!(pooled, before);
+        let weak = LeakEstimate {
+            c: 3e-3,
+            information: 1e6,
+        };
+        assert_eq!(pooled.update(weak, false, 1.0), None);
+    }
+
+    /// The board corrects its bias by the leak it takes: what is pooled
+    /// after is relative to the corrected bias, its information kept.
+    #[test]
+    fn a_taken_leak_leaves_the_pool_relative_to_the_corrected_bias() {
+        let mut health = SpectralHealth::new();
+        health.leak_estimate = LeakEstimate {
+            c: 2e-3,
+            information: 8e6,
+        };
+        health.leak = Some(2e-3);
+        assert_eq!(health.take_leak(), Some(2e-3));
+        assert_eq!(health.take_leak(), None);
+        assert_eq!(
+            health.leak_estimate,
+            LeakEstimate {
+                c: 0.0,
+                information: 8e6
+            }
+        );
     }
 
     /// A band whose power stops inside it (bins of noise beside bins of

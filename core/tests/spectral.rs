@@ -295,3 +295,75 @@ fn an_average_is_scored_one_hypothesis_per_sample() {
     health.restart();
     assert_eq!(health.scored_m(), 0.0);
 }
+
+/// Pushes `averages` averages of a vertical tone at bin 30 (29.3 Hz, above
+/// the tilt's bands) of amplitude `amplitude`, with the forward channel
+/// `leak` times it plus a tilt at 8 Hz, each segment at `speed(segment)`;
+/// after each average (and its scoring) what `take_leak` gives.
+fn leaks_taken(
+    amplitude: f32,
+    leak: f32,
+    averages: usize,
+    speed: impl Fn(usize) -> f32,
+) -> Vec<Option<f32>> {
+    use railmon_core::spectral::{EPOCH_SEGMENTS, SEGMENT};
+    let design = aalrt_design();
+    let mut health = SpectralHealth::new();
+    let dt = (1.0 / RATE_HZ) as f32;
+    let omega = 2.0 * core::f32::consts::PI * 30.0 / SEGMENT as f32;
+    let channels = |k: usize| {
+        let z = amplitude * (k as f32 * omega).cos();
+        [z, leak * z + 0.01 * (k as f32 * 0.2).cos()]
+    };
+    let per_average = usize::from(EPOCH_SEGMENTS) * SEGMENT;
+    let mut k = 0;
+    (0..averages)
+        .map(|_| {
+            for _ in 0..per_average + HYPOTHESES {
+                // (The last HYPOTHESES samples begin the next average while
+                // this one is scored.)
+                health.push(&design, Some(channels(k)), speed(k / SEGMENT), dt);
+                k += 1;
+            }
+            k -= HYPOTHESES;
+            health.take_leak()
+        })
+        .collect()
+}
+
+/// At 20 km/h one average knows the leak to about 1e-3: a tone whose
+/// power alone gives `σ_c` = 9e-4 per average (`Σ I_zz = A² / 2Δf`,
+/// Parseval) is not taken until four steady averages pool to 4.6e-4
+/// (5.3e-4 after three); the board then corrects its bias by the pooled
+/// value, exact here. The same averages with the speed stepping by 0.05
+/// m/s between segments (the train's acceleration leaks like a bias that
+/// changes) are never pooled.
+#[test]
+fn steady_averages_pool_a_leak_that_none_knows_alone() {
+    let design = aalrt_design();
+    let bin_hz = RATE_HZ as f32 / railmon_core::spectral::SEGMENT as f32;
+    let sigma = 9e-4f32;
+    let segments = f32::from(railmon_core::spectral::EPOCH_SEGMENTS);
+    // σ² = N / (2 n Σ I_zz), Σ I_zz = A² / (2 Δf).
+    let amplitude = (design.noise_psd * bin_hz / (segments * sigma * sigma)).sqrt();
+    let leak = 2e-3;
+    let taken = leaks_taken(amplitude, leak, 5, |_| 5.56);
+    assert_eq!(&taken[..3], &[None, None, None], "{taken:?}");
+    let pooled = taken[3].expect("the fourth average pools the leak");
+    assert!((pooled - leak).abs() < 2e-5, "{pooled} against {leak}");
+    // Corrected by it, the board's fit would leak no more. The data here
+    // keep their leak, so the fifth average measures `leak` again against a
+    // pool at 0: their information-weighted mean, the pool's four
+    // averages forgotten by `k = e^{−T/300 s}` each (T = 8.2 s).
+    let k = (-segments * railmon_core::spectral::SEGMENT as f32
+        / RATE_HZ as f32
+        / railmon_core::spectral::LEAK_MEMORY_S)
+        .exp();
+    let want = leak / (1.0 + k * (1.0 + k + k * k + k * k * k));
+    assert!(
+        taken[4].is_some_and(|c| (c - want).abs() < 2e-5),
+        "{taken:?} against {want}"
+    );
+    let unsteady = leaks_taken(amplitude, leak, 5, |s| 5.56 + 0.05 * (s % 2) as f32);
+    assert!(unsteady.iter().all(Option::is_none), "{unsteady:?}");
+}

@@ -183,6 +183,27 @@ fn a_broken_spring_2_is_named_within_500_m() {
     assert_named_within_500_m("primary.spring.2");
 }
 
+/// Broken primary spring 2 at 20 km/h: one average knows the tilt's leak
+/// to only about 1e-3 here (little vertical power above 17.6 Hz), so the
+/// tilt is scored once steady averages together know it to 5e-4. Without
+/// that pooling: no finding in 1.5 km. Measured: at 382 m, fraction 0.00;
+/// 155 nats after 500 m, 144 over the next element.
+#[test]
+fn a_broken_spring_2_at_20_km_h_is_named_through_the_pooled_leak() {
+    let out = monitor(
+        &args_at(
+            "fra:5,track_length=700,seed=3",
+            "20",
+            &["--fault", "primary.spring.2=0"],
+        ),
+        false,
+    )
+    .unwrap();
+    let f = out.summary.suspension_fault.as_ref().unwrap();
+    assert_eq!(f.element, "primary.spring.2");
+    assert!(f.fraction < 0.25 && f.distance_m < 600.0, "{f:?}");
+}
+
 /// One injected kind, alone, at 10 s for 1 s on FRA 5 at 40 km/h (ADXL355
 /// on ±4 g): reported within 1 s as a kind that names it (issue 5's target;
 /// measured ≤ 0.59 s over the whole grid of `scripts/evaluate_sensor_faults.py`),
