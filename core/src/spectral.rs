@@ -270,10 +270,8 @@ impl SpectralDesign {
     /// (`zx = E[Z X*]`; f32: 8 sine-cosine pairs, about 12 000
     /// multiply-adds). The delays' phasors step from point to point by a
     /// fixed rotation (the points are evenly spaced): 127 steps lose about
-    /// 1e-5 of unit length in f32. Times the rail's level in time (the
-    /// prior's `track_level · 2π / v` for a rail of the prior's class) plus
-    /// the noise on the diagonal, the expected periodogram matrix.
-    pub fn response(&self, h: usize, speed: f32) -> [Spectrum; BINS] {
+    /// 1e-5 of unit length in f32.
+    fn response(&self, h: usize, speed: f32) -> [Spectrum; BINS] {
         let (vertical, tilt) = (&self.wheel_response[h], &self.wheel_tilt[h]);
         let half_bin = core::f32::consts::PI * self.bin_hz;
         let omega0 = 2.0 * core::f32::consts::PI * point_hz(0, f64::from(self.bin_hz)) as f32;
@@ -339,15 +337,25 @@ impl SpectralDesign {
         })
     }
 
-    /// The prior's spectral shape at wavenumber `omega` (rad/m), up to a
-    /// constant (the observer's German/ORE form with its short-wave roll-off;
-    /// in time the density is this over `v`, a constant at one speed).
+    /// `R_hk` of hypothesis `h` at `speed` (m/s) (see `response`): times the
+    /// rail's level in time (the prior's `track_level · 2π / v` for a rail of
+    /// the prior's class) plus the noise on the diagonal, the expected
+    /// periodogram matrix. (The study API is behind the `study` feature so
+    /// that on the board `response` keeps its one caller: with a second one
+    /// LTO no longer inlines it, and the board's worst sample took 67 424
+    /// instructions instead of 58 673.)
+    #[cfg(feature = "study")]
+    pub fn expected_response(&self, h: usize, speed: f32) -> [Spectrum; BINS] {
+        self.response(h, speed)
+    }
+
     /// Every hypothesis's log-likelihood of one averaged periodogram matrix
     /// at `speed` (m/s), summed over every band ([`profile_log_likelihood`],
     /// the tilt in the first `forward_bands`, at most the design's): what
     /// the comparison adds for one periodogram before its band-shape test,
     /// for a study to put expected periodograms through (`railmon
     /// separability`).
+    #[cfg(feature = "study")]
     pub fn log_likelihoods(
         &self,
         periodogram: &[Spectrum; BINS],
@@ -361,6 +369,9 @@ impl SpectralDesign {
         })
     }
 
+    /// The prior's spectral shape at wavenumber `omega` (rad/m), up to a
+    /// constant (the observer's German/ORE form with its short-wave roll-off;
+    /// in time the density is this over `v`, a constant at one speed).
     fn rail_spectrum(&self, omega: f32) -> f32 {
         let [r, c, s] = self.omegas;
         let o2 = omega * omega;

@@ -117,7 +117,7 @@ fn design(params: VehicleParams) -> Result<SpectralDesign, Failure> {
 /// The expected periodogram matrix of `truth`'s hypothesis `h`: the rail's
 /// level in time times its response, plus the sensor's noise.
 fn expected(truth: &SpectralDesign, h: usize, speed: f32, level: f32) -> [Spectrum; BINS] {
-    truth.response(h, speed).map(|[zz, xx, re, im]| {
+    truth.expected_response(h, speed).map(|[zz, xx, re, im]| {
         [
             level * zz + truth.noise_psd,
             level * xx + truth.noise_psd,
