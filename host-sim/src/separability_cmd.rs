@@ -25,6 +25,11 @@
 //! band and a model error on its diagonal, is not that ratio and can gather
 //! more or less.)
 //!
+//! `--second carbody` asks what a second accelerometer on the carbody floor
+//! above bogie 1 would give in place of the tilt: the same likelihood on
+//! the pair (board vertical, floor vertical), the expected spectra computed
+//! from the whole car's response smoothed by the window directly.
+//!
 //! The rail is the monitor's prior (FRA class 5's level, see
 //! [`railmon_core::observer::ObserverConfig`]); the sensor the ADXL355's
 //! noise at 1 kHz.
@@ -34,14 +39,19 @@ use crate::monitor_run::is_physical;
 use crate::output::print_stdout;
 use crate::sensor_model::ADXL355_DEFAULT_ODR_HZ;
 use crate::vehicle::Vehicle;
-use clap::Args;
-use railmon_core::model;
-use railmon_core::monitor::{MonitorConfig, MonitorDesign};
+use clap::{Args, ValueEnum};
+use railmon_core::model::{self, Coord, Vertical6};
+use railmon_core::monitor::{MonitorConfig, MonitorDesign, OBSERVER_RATE_HZ};
+use railmon_core::observer::ObserverConfig;
 use railmon_core::params::{Param, VehicleParams};
-use railmon_core::spectral::{SpectralDesign, Spectrum, BAND_BINS, BINS, SEGMENT};
+use railmon_core::response::coordinates;
+use railmon_core::spectral::{
+    profile_log_likelihood, SpectralDesign, Spectrum, BAND_BINS, BINS, FIRST_BIN, SEGMENT,
+};
 use railmon_core::suspension::{self, HYPOTHESES};
 use rayon::prelude::*;
 use serde::Serialize;
+use std::f64::consts::PI;
 use std::path::PathBuf;
 
 /// Options of `railmon separability`.
@@ -60,9 +70,28 @@ pub struct SeparabilityArgs {
     /// dampings may be off the design's, percent.
     #[arg(long, default_value_t = 10.0, value_name = "PCT")]
     pub tolerance: f64,
+    /// The board's second channel: `tilt` (the monitor as built: the
+    /// bogie's tilt from the forward axis) or, as a what-if, `carbody` (an
+    /// accelerometer on the carbody floor above bogie 1).
+    #[arg(long, value_enum, default_value = "tilt")]
+    pub second: Second,
     /// Print JSON lines instead of a table.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The bands a carbody-floor channel is scored in (to 9.8 Hz): the model's
+/// carbody is rigid, a light-rail carbody's first vertical bending mode
+/// sits at about 8–12 Hz.
+pub const CARBODY_BANDS: usize = 2;
+
+/// The channel scored with the board's vertical axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Second {
+    /// The bogie's tilt, `g θ` (the monitor's own design).
+    Tilt,
+    /// The carbody floor's vertical acceleration above bogie 1.
+    Carbody,
 }
 
 /// One fault at one speed.
@@ -114,17 +143,137 @@ fn design(params: VehicleParams) -> Result<SpectralDesign, Failure> {
         .map_err(|e| Failure::Other(format!("monitor design: {e}")))
 }
 
-/// The expected periodogram matrix of `truth`'s hypothesis `h`: the rail's
-/// level in time times its response, plus the sensor's noise.
-fn expected(truth: &SpectralDesign, h: usize, speed: f32, level: f32) -> [Spectrum; BINS] {
-    truth.expected_response(h, speed).map(|[zz, xx, re, im]| {
+/// The expected periodogram matrix from a response per unit rail level:
+/// the rail's level in time times it, plus the sensors' noise.
+fn expected(response: &[Spectrum; BINS], level: f32, noise: f32) -> [Spectrum; BINS] {
+    response.map(|[zz, xx, re, im]| {
         [
-            level * zz + truth.noise_psd,
-            level * xx + truth.noise_psd,
+            level * zz + noise,
+            level * xx + noise,
             level * re,
             level * im,
         ]
     })
+}
+
+/// `|W(δ)|²` of the Hann window at tenth-bin offsets over ±4.5 bins,
+/// summing to 1: what a periodogram bin sees of the spectrum around it.
+fn fine_hann_kernel() -> Vec<f64> {
+    let w: Vec<f64> = (0..SEGMENT)
+        .map(|n| (PI * n as f64 / SEGMENT as f64).sin().powi(2))
+        .collect();
+    let kernel: Vec<f64> = (-45..=45)
+        .map(|j| {
+            let delta = f64::from(j) / 10.0;
+            let (mut re, mut im) = (0.0, 0.0);
+            for (n, w) in w.iter().enumerate() {
+                let phase = -2.0 * PI * delta * n as f64 / SEGMENT as f64;
+                re += w * phase.cos();
+                im += w * phase.sin();
+            }
+            re * re + im * im
+        })
+        .collect();
+    let total: f64 = kernel.iter().sum();
+    kernel.iter().map(|k| k / total).collect()
+}
+
+/// What-if: the spectral matrix of the board's vertical axis and a
+/// carbody-floor accelerometer above bogie 1 (`z̈_c + x θ̈_c`, `x` bogie 1's
+/// centre ahead of the carbody's) of `model`, per unit rail level: the
+/// whole car's response to one rail under all four wheelsets
+/// ([`coordinates`]) times the prior's rail shape (the monitor's, see
+/// [`railmon_core::spectral`]), smoothed by `kernel` around each bin.
+fn carbody_response(
+    model: &Vertical6,
+    prior: &ObserverConfig,
+    board_x_m: f64,
+    speed: f64,
+    bin_hz: f64,
+    kernel: &[f64],
+) -> Result<[Spectrum; BINS], Failure> {
+    let index = |c| {
+        model
+            .index_of(c)
+            .ok_or_else(|| Failure::Other(format!("vertical6 has no {c:?}")))
+    };
+    let (bz, bp) = (index(Coord::BogieZ(1))?, index(Coord::BogiePitch(1))?);
+    let (cz, cp) = (index(Coord::CarbodyZ)?, index(Coord::CarbodyPitch)?);
+    let floor_x = 0.5 * (model.wheel_x[0] + model.wheel_x[1]);
+    let reach = (kernel.len() / 2) as f64;
+    let mut out = [[0.0f32; 4]; BINS];
+    for (i, bin) in out.iter_mut().enumerate() {
+        let mut sum = [0.0f64; 4];
+        for (j, k) in kernel.iter().enumerate() {
+            let f = ((FIRST_BIN + i) as f64 + (j as f64 - reach) / 10.0) * bin_hz;
+            let omega = 2.0 * PI * f;
+            let q = coordinates::<6, 4, 12>(model, omega, speed)
+                .map_err(|e| Failure::Other(e.to_string()))?;
+            let w2 = -omega * omega;
+            let z = (q[bz] + q[bp].scale(board_x_m)).scale(w2);
+            let x = (q[cz] + q[cp].scale(floor_x)).scale(w2);
+            let o2 = (omega / speed).powi(2);
+            let rail = 1.0 / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
+                * prior.omega_s.powi(2)
+                / (o2 + prior.omega_s.powi(2));
+            let zx = z * x.conj();
+            for (s, v) in sum
+                .iter_mut()
+                .zip([z.abs().powi(2), x.abs().powi(2), zx.re, zx.im])
+            {
+                *s += k * v * rail;
+            }
+        }
+        *bin = sum.map(|v| v as f32);
+    }
+    Ok(out)
+}
+
+/// Each hypothesis's response per unit rail level (`[speed][hypothesis]`)
+/// of the vehicle `params` (the first `hypotheses` of
+/// [`railmon_core::suspension`]'s), with the board's `second` channel.
+fn responses(
+    params: &VehicleParams,
+    second: Second,
+    hypotheses: usize,
+    speeds_m_s: &[f64],
+    kernel: &[f64],
+) -> Result<Vec<Vec<[Spectrum; BINS]>>, Failure> {
+    match second {
+        Second::Tilt => {
+            let d = design(*params)?;
+            Ok(speeds_m_s
+                .iter()
+                .map(|&v| {
+                    (0..hypotheses)
+                        .map(|h| d.expected_response(h, v as f32))
+                        .collect()
+                })
+                .collect())
+        }
+        Second::Carbody => {
+            let config = MonitorConfig::new(*params, ADXL355_DEFAULT_ODR_HZ);
+            let half_wheelbase = params
+                .require(Param::BogieHalfWheelbase)
+                .map_err(|e| Failure::Other(e.to_string()))?;
+            let board_x = config.mount_x_m.unwrap_or(half_wheelbase);
+            let bin_hz = ADXL355_DEFAULT_ODR_HZ
+                / (ADXL355_DEFAULT_ODR_HZ / OBSERVER_RATE_HZ).round()
+                / SEGMENT as f64;
+            let healthy = model::vertical6(params).map_err(|e| Failure::Other(e.to_string()))?;
+            speeds_m_s
+                .iter()
+                .map(|&v| {
+                    (0..hypotheses)
+                        .map(|h| {
+                            let m = suspension::hypothesis_model(&healthy, h);
+                            carbody_response(&m, &config.observer, board_x, v, bin_hz, kernel)
+                        })
+                        .collect()
+                })
+                .collect()
+        }
+    }
 }
 
 /// The Kullback-Leibler divergence per periodogram of `t` from `a` (both
@@ -171,8 +320,18 @@ pub fn rows(
     params: &VehicleParams,
     speeds_kmh: &[f64],
     tolerance_pct: f64,
+    second: Second,
 ) -> Result<Vec<Row>, Failure> {
     let nominal = design(*params)?;
+    let (noise, config) = (nominal.noise_psd, nominal.config);
+    // The bands the second channel is scored in.
+    let forward = match second {
+        Second::Tilt => nominal.forward_bands,
+        Second::Carbody => CARBODY_BANDS,
+    };
+    let speeds: Vec<f64> = speeds_kmh.iter().map(|k| k / 3.6).collect();
+    let kernel = fine_hann_kernel();
+    let hypotheses = responses(params, second, HYPOTHESES, &speeds, &kernel)?;
     let varied = model_params(params)?;
     // (A box of no width has one corner.)
     let count = if tolerance_pct > 0.0 {
@@ -188,39 +347,37 @@ pub fn rows(
                 let sign = if corner >> i & 1 == 1 { 1.0 } else { -1.0 };
                 p = p.scaled(param, 1.0 + sign * tolerance_pct / 100.0);
             }
-            design(p)
+            responses(&p, second, 1, &speeds, &kernel)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let prior = MonitorConfig::new(*params, ADXL355_DEFAULT_ODR_HZ).observer;
-    let config = nominal.config;
+    let window_km = f64::from(config.window_m) / 1000.0;
+    let threshold = f64::from(config.threshold);
     let mut out = Vec::new();
-    for &kmh in speeds_kmh {
-        let v = kmh / 3.6;
-        let speed = v as f32;
-        let level = (prior.track_level * 2.0 * std::f64::consts::PI / v) as f32;
+    for (s, (&kmh, &v)) in speeds_kmh.iter().zip(&speeds).enumerate() {
+        let level = (prior.track_level * 2.0 * PI / v) as f32;
         let per_km = 1000.0 / (SEGMENT as f64 / f64::from(nominal.rate_hz) * v);
+        let models = &hypotheses[s];
+        // Hypothesis h's evidence over healthy on `periodogram`, per km.
         let evidence = |periodogram: &[Spectrum; BINS], h: usize, forward: usize| {
-            let l = nominal.log_likelihoods(periodogram, speed, forward);
-            f64::from(l[h] - l[0]) * per_km
+            let l = |h: usize| profile_log_likelihood(periodogram, &models[h], noise, forward);
+            f64::from(l(h) - l(0)) * per_km
         };
-        let forward = nominal.forward_bands;
-        let healthy = expected(&nominal, 0, speed, level);
+        let healthy = expected(&models[0], level, noise);
         let healthy_corners: Vec<_> = corners
             .iter()
-            .map(|c| expected(c, 0, speed, level))
+            .map(|c| expected(&c[s][0], level, noise))
             .collect();
-        for h in 1..HYPOTHESES {
+        for (h, model) in models.iter().enumerate().skip(1) {
             let Some((element, fraction)) = suspension::hypothesis(h) else {
                 continue;
             };
-            let faulted = expected(&nominal, h, speed, level);
+            let faulted = expected(model, level, noise);
             let rate = evidence(&faulted, h, forward);
             let worst = healthy_corners
                 .iter()
                 .map(|c| evidence(c, h, forward))
                 .fold(f64::NEG_INFINITY, f64::max);
-            let window_km = f64::from(config.window_m) / 1000.0;
-            let threshold = f64::from(config.threshold);
             let detected_at_m = (rate * window_km > threshold)
                 .then(|| -f64::from(config.window_m) * (1.0 - threshold / (rate * window_km)).ln());
             out.push(Row {
@@ -229,8 +386,7 @@ pub fn rows(
                 fraction,
                 detection_nats_per_km: rate,
                 vertical_only_nats_per_km: evidence(&faulted, h, 0),
-                known_rail_nats_per_km: divergence(&faulted, &healthy, nominal.forward_bands)
-                    * per_km,
+                known_rail_nats_per_km: divergence(&faulted, &healthy, forward) * per_km,
                 detected_at_m,
                 healthy_worst_nats_per_km: worst,
                 separable: detected_at_m.is_some() && worst * window_km < threshold,
@@ -276,7 +432,7 @@ pub fn run(args: &SeparabilityArgs) -> Result<(), Failure> {
     if !(args.tolerance.is_finite() && (0.0..=50.0).contains(&args.tolerance)) {
         return Err(InputError::option("--tolerance", "must be in [0, 50] percent").into());
     }
-    let rows = rows(&vehicle.params, &speeds, args.tolerance)?;
+    let rows = rows(&vehicle.params, &speeds, args.tolerance, args.second)?;
     if args.json {
         let mut text = String::new();
         for r in &rows {

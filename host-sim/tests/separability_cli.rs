@@ -1,13 +1,6 @@
 //! `railmon separability` as a user runs it, on the AALRT car.
 
-use railmon_core::model::vertical6;
-use railmon_core::observer::ObserverConfig;
-use railmon_core::presets::AALRT;
-use railmon_core::response::{sensor_response, Mount};
-use railmon_core::spectral::{BANDS, BAND_BINS, FIRST_BIN, SEGMENT};
-use railmon_core::suspension;
 use serde_json::Value;
-use std::f64::consts::PI;
 use std::process::{Command, Output};
 
 fn railmon(args: &[&str]) -> Output {
@@ -121,105 +114,45 @@ fn bad_options_are_named() {
     }
 }
 
-/// Per km, the vertical channel's expected evidence for hypothesis `h` over
-/// healthy at `kmh`, by a second route: the whole car's rail-driven
-/// spectrum (core `sensor_response`, all four wheelsets coherent, times the
-/// prior's rail spectrum in time, plus the ADXL355's noise) smoothed by the
-/// Hann window's `|W(ν)|²` summed directly, at each bin; the level free in
-/// each band (`B ln mean r − Σ ln r`, `r` the ratio of the two spectra).
-/// The command builds its spectra from each wheelset's half-bin table and
-/// takes the two bogies' cross term as the window's autocorrelation.
-fn vertical_evidence_by_convolution(h: usize, kmh: f64) -> f64 {
-    let (rate, v) = (250.0, kmh / 3.6);
-    let bin_hz = rate / SEGMENT as f64;
-    let prior = ObserverConfig::DEFAULT;
-    let noise = prior.noise_density * prior.noise_density;
-    let mount = Mount {
-        x_m: 0.95,
-        h_m: 0.0,
-    };
-    // |W(δ)|² at offsets of `step` bins to ±4.5 bins.
-    let (step, reach) = (0.02, 225i32);
-    let kernel: Vec<f64> = (-reach..=reach)
-        .map(|j| {
-            let nu = f64::from(j) * step;
-            let (mut re, mut im) = (0.0, 0.0);
-            for n in 0..SEGMENT {
-                let w = (PI * n as f64 / SEGMENT as f64).sin().powi(2);
-                let phase = -2.0 * PI * nu * n as f64 / SEGMENT as f64;
-                re += w * phase.cos();
-                im += w * phase.sin();
-            }
-            re * re + im * im
-        })
-        .collect();
-    let total: f64 = kernel.iter().sum();
-    let healthy = vertical6(&AALRT.params).unwrap();
-    let spectrum = |h: usize| -> Vec<f64> {
-        let m = suspension::hypothesis_model(&healthy, h);
-        (FIRST_BIN..FIRST_BIN + BANDS * BAND_BINS)
-            .map(|b| {
-                let smoothed: f64 = kernel
-                    .iter()
-                    .enumerate()
-                    .map(|(j, k)| {
-                        let f = (b as f64 + (j as f64 - f64::from(reach)) * step) * bin_hz;
-                        let omega = 2.0 * PI * f;
-                        let [z, _] = sensor_response::<6, 4, 12>(&m, mount, omega, v).unwrap();
-                        let o2 = (omega / v).powi(2);
-                        let rail = prior.track_level
-                            / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
-                            * prior.omega_s.powi(2)
-                            / (o2 + prior.omega_s.powi(2))
-                            * 2.0
-                            * PI
-                            / v;
-                        k * z.abs().powi(2) * rail
-                    })
-                    .sum();
-                smoothed / total + noise
-            })
-            .collect()
-    };
-    let (faulted, healthy) = (spectrum(h), spectrum(0));
-    let per_km = 1000.0 / (SEGMENT as f64 / rate * v);
-    let per_segment: f64 = faulted
-        .chunks(BAND_BINS)
-        .zip(healthy.chunks(BAND_BINS))
-        .map(|(f, h)| {
-            let r: Vec<f64> = f.iter().zip(h).map(|(f, h)| f / h).collect();
-            let mean = r.iter().sum::<f64>() / r.len() as f64;
-            r.len() as f64 * mean.ln() - r.iter().map(|r| r.ln()).sum::<f64>()
-        })
-        .sum();
-    per_segment * per_km
-}
-
-/// Measured: 814.5 / 811.7, 82.20 / 81.98, 39.89 / 39.77 nats/km (within
-/// 0.35 %).
+/// The what-if: a carbody-floor accelerometer above bogie 1 as the second
+/// channel (scored to 9.8 Hz, the rigid carbody's range). The secondary
+/// elements then tell: a broken secondary spring within 500 m at 40 km/h
+/// (measured 309 m, 376 nats/km against the tilt's 22).
+///
+/// And a second route to the vertical channel's evidence: the what-if
+/// builds its spectra from the whole car's response (all four wheelsets
+/// coherent) smoothed by the Hann window's `|W(ν)|²` summed directly; the
+/// monitor's design from each wheelset's half-bin table, the bogies' cross
+/// term as the window's autocorrelation. Measured within 0.5 % (e.g. broken
+/// damper 1 814.5 / 811.5, secondary damper 39.89 / 39.77 nats/km; a numpy
+/// version of the direct route agreed to 1 %).
 #[test]
-fn the_vertical_evidence_agrees_with_a_direct_convolution() {
-    let rows = rows(&[
+fn a_carbody_sensor_would_tell_the_secondary_spring() {
+    let args = [
         "separability",
         "--speeds",
         "40",
         "--tolerance",
         "0",
         "--json",
-    ]);
-    // Broken damper 1, spring 2 and the secondary damper (hypotheses in
-    // `suspension::ELEMENTS` order, broken second).
-    for (h, element) in [
-        (4, "primary.damper.1"),
-        (6, "primary.spring.2"),
-        (12, "secondary.damper.1"),
-    ] {
-        let command = num(row(&rows, element, 0.05), "vertical_only_nats_per_km");
-        let direct = vertical_evidence_by_convolution(h, 40.0);
-        eprintln!("{element}: command {command:.2} nats/km, direct {direct:.2}");
-        assert!(
-            (command - direct).abs() < 0.01 * direct,
-            "{element}: {command} nats/km against {direct}"
+    ];
+    let tilt = rows(&args);
+    let carbody = rows(&[&args[..], &["--second", "carbody"]].concat());
+    let (t, c) = (
+        row(&tilt, "secondary.spring.1", 0.05),
+        row(&carbody, "secondary.spring.1", 0.05),
+    );
+    assert!(num(c, "detected_at_m") < 500.0, "{c}");
+    assert!(
+        num(c, "detection_nats_per_km") > 10.0 * num(t, "detection_nats_per_km"),
+        "{c} against {t}"
+    );
+    for (t, c) in tilt.iter().zip(&carbody) {
+        assert_eq!(t["element"], c["element"]);
+        let (vt, vc) = (
+            num(t, "vertical_only_nats_per_km"),
+            num(c, "vertical_only_nats_per_km"),
         );
+        assert!((vt - vc).abs() < 0.01 * vt, "{t} against {c}");
     }
 }
