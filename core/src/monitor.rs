@@ -708,8 +708,8 @@ impl<'d> Monitor<'d> {
     /// first tilt on, and each leak it knows corrects it. A
     /// grade or a tilted mounting does not leak (the fit divides it out);
     /// the part's offset does, and so does the train's own longitudinal
-    /// acceleration, which the 1 % speed spread allowed over an average
-    /// bounds at about 0.03 m/s²: an average whose speed moves that much is
+    /// acceleration: an average whose speed moves by more than 0.02 m/s over
+    /// its 8.2 s (0.0025 m/s², half the leak precision's 0.005) is
     /// scored with its own leak and corrects nothing (see
     /// [`crate::spectral`]'s leak estimate).
     pub fn tilt_bias(&self) -> f32 {
@@ -772,6 +772,9 @@ impl<'d> Monitor<'d> {
         let c = &self.design.config;
         // NaN (unknown) speed stops the observers too.
         if speed.is_nan() || speed < c.min_speed_m_s {
+            // (The tilt's pooled leak ages at a stop too.)
+            self.suspension
+                .elapse((1.0 / self.design.observer_rate_hz) as f32);
             if self.running {
                 self.running = false;
                 self.reset(t, ResetReason::SpeedRange);
@@ -871,7 +874,8 @@ impl<'d> Monitor<'d> {
             .zip(tilt)
             .filter(|_| settled)
             .map(|(y, tilt)| [y[0], tilt]);
-        if channels.is_some() && self.tilt_bias.is_none() {
+        if channels.is_some() && self.tilt_bias.is_none() && self.design.spectral.forward_bands > 0
+        {
             // Fixed from the comparison's first tilt on, so that the leaks
             // it measures over many averages are one bias's.
             self.tilt_bias = Some(self.filter.filtered()[BIAS_X]);

@@ -454,6 +454,8 @@ pub struct SpectralHealth {
     epoch_run_m: f32,
     /// The average's lowest and highest segment speed, m/s.
     epoch_range: (f32, f32),
+    /// The average's lowest and highest sample speed, m/s.
+    epoch_sample_range: (f32, f32),
     evidence: [f32; HYPOTHESES],
     scored_m: f32,
     reported: Option<Finding>,
@@ -463,6 +465,8 @@ pub struct SpectralHealth {
     /// [`measure_vertical_leak`]).
     leak: Option<f32>,
     leak_estimate: LeakEstimate,
+    /// Time since the pooled leak was last updated, s.
+    leak_age_s: f32,
 }
 
 /// An average being scored, one hypothesis per sample (a board's sample
@@ -503,6 +507,7 @@ impl SpectralHealth {
             epoch_speed: 0.0,
             epoch_run_m: 0.0,
             epoch_range: (f32::INFINITY, f32::NEG_INFINITY),
+            epoch_sample_range: (f32::INFINITY, f32::NEG_INFINITY),
             evidence: [0.0; HYPOTHESES],
             scored_m: 0.0,
             reported: None,
@@ -512,6 +517,7 @@ impl SpectralHealth {
                 c: 0.0,
                 information: 0.0,
             },
+            leak_age_s: 0.0,
         }
     }
 
@@ -530,6 +536,14 @@ impl SpectralHealth {
         self.fill = 0;
     }
 
+    /// Ages the pooled leak by `dt` s where no sample is pushed (the train
+    /// stopped): the part's offset drifts with time, not with distance.
+    pub fn elapse(&mut self, dt: f32) {
+        if dt.is_finite() && dt > 0.0 {
+            self.leak_age_s += dt;
+        }
+    }
+
     /// One observer-rate sample of both channels (m/s²: `[z, x]`, the
     /// block's vertical mean and its tilt `g θ`, see [`crate::monitor`];
     /// `None` when the block was not measured, not settled or has no tilt:
@@ -546,6 +560,7 @@ impl SpectralHealth {
         speed: f32,
         dt: f32,
     ) -> Option<Finding> {
+        self.elapse(dt);
         // (Both cannot find at once: an average ends 256 pushes after the
         // last, and its scoring takes HYPOTHESES of them.)
         let scored = self.score_next(design);
@@ -619,6 +634,8 @@ impl SpectralHealth {
         self.epoch_run_m += self.segment_run_m;
         let (elo, ehi) = self.epoch_range;
         self.epoch_range = (elo.min(speed), ehi.max(speed));
+        let (slo, shi) = self.epoch_sample_range;
+        self.epoch_sample_range = (slo.min(lo), shi.max(hi));
         if self.epoch_segments >= EPOCH_SEGMENTS {
             finding = self.end_epoch(design).or(finding);
         }
@@ -635,14 +652,22 @@ impl SpectralHealth {
         }
         let n = f32::from(self.epoch_segments);
         let mut mean = self.epoch.map(|e| e.map(|v| v / n));
+        // The train's mean acceleration over the average is at most its
+        // samples' speed spread over its length (more if segments were
+        // dropped between).
         let duration_s = n * SEGMENT as f32 / design.rate_hz;
-        let (lo, hi) = self.epoch_range;
+        let (lo, hi) = self.epoch_sample_range;
         let steady = hi - lo <= 0.5 * LEAK_PRECISION * crate::GRAVITY as f32 * duration_s;
-        let keep = libm::expf(-duration_s / LEAK_MEMORY_S);
+        let keep = libm::expf(-self.leak_age_s / LEAK_MEMORY_S);
         let leak = (design.forward_bands > 0)
             .then(|| measure_vertical_leak(&mean, n, design.noise_psd))
             .flatten()
-            .and_then(|m| self.leak_estimate.update(m, steady, keep));
+            .and_then(|m| {
+                if steady {
+                    self.leak_age_s = 0.0;
+                }
+                self.leak_estimate.update(m, steady, keep)
+            });
         if let Some(c) = leak {
             remove_vertical_leak(&mut mean, c);
             // (An unsteady average's leak is partly the train's
@@ -670,6 +695,7 @@ impl SpectralHealth {
         self.epoch_speed = 0.0;
         self.epoch_run_m = 0.0;
         self.epoch_range = (f32::INFINITY, f32::NEG_INFINITY);
+        self.epoch_sample_range = (f32::INFINITY, f32::NEG_INFINITY);
         finding
     }
 
@@ -760,9 +786,20 @@ impl SpectralHealth {
     /// c z`) as known after the last steady average, once: the board's tilt
     /// fit corrects its bias by it ([`crate::monitor`]), so the leak left
     /// is relative to the corrected bias.
+    /// What the next average has gathered was read with the uncorrected
+    /// bias: it is corrected alike (the periodograms' sums as
+    /// `remove_vertical_leak` does, the segment in progress sample by
+    /// sample), so that the next leak measured is one bias's.
     pub fn take_leak(&mut self) -> Option<f32> {
         let c = self.leak.take()?;
         self.leak_estimate.c -= c;
+        for e in &mut self.epoch {
+            *e = without_leak(*e, c);
+        }
+        let [z, x] = &mut self.buffer;
+        for (x, z) in x.iter_mut().zip(z.iter()).take(self.fill) {
+            *x -= c * z;
+        }
         Some(c)
     }
 
@@ -817,27 +854,39 @@ fn measure_vertical_leak(
         c: cross / power,
         information: 2.0 * segments * power / noise,
     };
-    (estimate.c.is_finite() && estimate.information.is_finite()).then_some(estimate)
+    let plausible = libm::fabsf(estimate.c) <= MAX_LEAK;
+    (plausible && estimate.information.is_finite()).then_some(estimate)
 }
+
+/// The largest leak believed: a bias error of 2 m/s² (the ADXL355's offset
+/// is within ±0.25 m/s², the grade the bias was held on within ±0.6 m/s² for
+/// 6 %); a larger one is bad data, and correcting the bias by it would
+/// move the tilt's bias by as much.
+pub const MAX_LEAK: f32 = 0.2;
 
 /// Takes the leak `c` off the forward bands: `X − cZ`, so `I_xx − 2c Re
 /// I_zx + c² I_zz` and `I_zx − c I_zz`.
 fn remove_vertical_leak(mean: &mut [Spectrum; BINS], c: f32) {
     for i in &mut mean[..FORWARD_BANDS * BAND_BINS] {
-        let [zz, xx, re, im] = *i;
-        *i = [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im];
+        *i = without_leak(*i, c);
     }
 }
 
+/// One bin's matrix of `[z, x − c z]` from that of `[z, x]`.
+fn without_leak([zz, xx, re, im]: Spectrum, c: f32) -> Spectrum {
+    [zz, xx - 2.0 * c * re + c * c * zz, re - c * zz, im]
+}
+
 /// The leak over the steady averages since the tilt's bias was learnt,
-/// each weighted by its information and forgotten over [`LEAK_MEMORY_S`]:
-/// the bias is one constant over them, so at 20 km/h, where one average
-/// on FRA 5 knows `c` to about 1e-3, four together know it to
-/// [`LEAK_PRECISION`]. An average is steady when the train's own
-/// acceleration, which leaks like a bias but changes from one average to
-/// the next, leaks at most half of [`LEAK_PRECISION`] in it: its segments'
-/// speeds within `LEAK_PRECISION g T / 2` over its length `T` (0.02 m/s at
-/// 8.2 s). Another average is taken by its own measurement alone and not
+/// each weighted by its information and forgotten over [`LEAK_MEMORY_S`]
+/// of time (stops included): the bias is one constant over them, so at
+/// 20 km/h, where one average on FRA 5 knows `c` to about 1e-3, five
+/// together know it to [`LEAK_PRECISION`] (four would with nothing
+/// forgotten). An average is steady when the train's own acceleration,
+/// which leaks like a bias but changes from one average to the next, leaks
+/// at most half of [`LEAK_PRECISION`] in it: its samples' speeds within
+/// `LEAK_PRECISION g T / 2` over its length `T` (0.02 m/s at 8.2 s).
+/// Another average is taken by its own measurement alone and not
 /// combined.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct LeakEstimate {
@@ -1196,12 +1245,12 @@ mod tests {
 
     /// Steady averages combine as the information-weighted mean, the
     /// earlier ones' information kept by the given share: four at `σ_c` =
-    /// 1e-3 (20 km/h on FRA 5) know the leak to 5e-4, where one does not.
+    /// 9.5e-4 (20 km/h on FRA 5) know the leak to 4.8e-4, three to 5.5e-4.
     #[test]
     fn steady_averages_pool_their_leaks() {
         let one = |c: f32| LeakEstimate {
             c,
-            information: 1e6,
+            information: 1.1e6,
         };
         let mut pooled = LeakEstimate::default();
         let cs = [2e-3f32, -1e-3, 5e-4, 1.5e-3];
@@ -1210,16 +1259,16 @@ mod tests {
         assert_eq!(&taken[..3], &[None, None, None]);
         let mean = cs.iter().sum::<f32>() / 4.0;
         assert!((taken[3].unwrap() - mean).abs() < 1e-9, "{taken:?}");
-        assert!((pooled.information - 4e6).abs() < 1.0);
+        assert!((pooled.information - 4.4e6).abs() < 1.0);
         // Forgetting: half the earlier information kept, the newest counts
         // for a third.
         let mut e = LeakEstimate {
             c: 0.0,
-            information: 4e6,
+            information: 4.4e6,
         };
         e.update(one(3e-3), true, 0.5);
         assert!(
-            (e.c - 1e-3).abs() < 1e-9 && (e.information - 3e6).abs() < 1.0,
+            (e.c - 1e-3).abs() < 1e-9 && (e.information - 3.3e6).abs() < 1.0,
             "{e:?}"
         );
     }
@@ -1248,7 +1297,8 @@ mod tests {
     }
 
     /// The board corrects its bias by the leak it takes: what is pooled
-    /// after is relative to the corrected bias, its information kept.
+    /// after is relative to the corrected bias, its information kept, and
+    /// what the next average has gathered is corrected alike.
     #[test]
     fn a_taken_leak_leaves_the_pool_relative_to_the_corrected_bias() {
         let mut health = SpectralHealth::new();
@@ -1257,7 +1307,27 @@ mod tests {
             information: 8e6,
         };
         health.leak = Some(2e-3);
+        // The next average's gathering: one periodogram sum and half a
+        // segment, read with the old bias.
+        health.epoch = [[4.0, 1.0, 0.5, 0.25]; BINS];
+        health.fill = SEGMENT / 2;
+        health.buffer = [[2.0; SEGMENT], [0.1; SEGMENT]];
         assert_eq!(health.take_leak(), Some(2e-3));
+        let c = 2e-3f32;
+        let want = [4.0, 1.0 - 2.0 * c * 0.5 + c * c * 4.0, 0.5 - c * 4.0, 0.25];
+        assert!(
+            health.epoch.iter().all(|e| *e == want),
+            "{:?}",
+            health.epoch[0]
+        );
+        let x = &health.buffer[1];
+        assert!(x[..SEGMENT / 2]
+            .iter()
+            .all(|&v| (v - (0.1 - c * 2.0)).abs() < 1e-7));
+        assert!(
+            x[SEGMENT / 2..].iter().all(|&v| v == 0.1),
+            "past the fill: untouched"
+        );
         assert_eq!(health.take_leak(), None);
         assert_eq!(
             health.leak_estimate,

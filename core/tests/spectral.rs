@@ -298,8 +298,9 @@ fn an_average_is_scored_one_hypothesis_per_sample() {
 
 /// Pushes `averages` averages of a vertical tone at bin 30 (29.3 Hz, above
 /// the tilt's bands) of amplitude `amplitude`, with the forward channel
-/// `leak` times it plus a tilt at 8 Hz, each segment at `speed(segment)`;
-/// after each average (and its scoring) what `take_leak` gives.
+/// `leak` times it plus a tilt at 8 Hz, segment `s` at `speed(s)`; what
+/// `take_leak` gives after each average is scored (during the next one's
+/// first pushes).
 fn leaks_taken(
     amplitude: f32,
     leak: f32,
@@ -311,30 +312,23 @@ fn leaks_taken(
     let mut health = SpectralHealth::new();
     let dt = (1.0 / RATE_HZ) as f32;
     let omega = 2.0 * core::f32::consts::PI * 30.0 / SEGMENT as f32;
-    let channels = |k: usize| {
-        let z = amplitude * (k as f32 * omega).cos();
-        [z, leak * z + 0.01 * (k as f32 * 0.2).cos()]
-    };
     let per_average = usize::from(EPOCH_SEGMENTS) * SEGMENT;
-    let mut k = 0;
-    (0..averages)
-        .map(|_| {
-            for _ in 0..per_average + HYPOTHESES {
-                // (The last HYPOTHESES samples begin the next average while
-                // this one is scored.)
-                health.push(&design, Some(channels(k)), speed(k / SEGMENT), dt);
-                k += 1;
-            }
-            k -= HYPOTHESES;
-            health.take_leak()
-        })
-        .collect()
+    let mut taken = Vec::new();
+    for k in 0..averages * per_average + HYPOTHESES {
+        let z = amplitude * (k as f32 * omega).cos();
+        let x = leak * z + 0.01 * (k as f32 * 0.2).cos();
+        health.push(&design, Some([z, x]), speed(k / SEGMENT), dt);
+        if k + 1 > per_average && (k + 1) % per_average == HYPOTHESES {
+            taken.push(health.take_leak());
+        }
+    }
+    taken
 }
 
 /// At 20 km/h one average knows the leak to about 1e-3: a tone whose
 /// power alone gives `σ_c` = 9e-4 per average (`Σ I_zz = A² / 2Δf`,
 /// Parseval) is not taken until four steady averages pool to 4.6e-4
-/// (5.3e-4 after three); the board then corrects its bias by the pooled
+/// (5.3e-4 after three; their information forgotten over 300 s); the board then corrects its bias by the pooled
 /// value, exact here. The same averages with the speed stepping by 0.05
 /// m/s between segments (the train's acceleration leaks like a bias that
 /// changes) are never pooled.

@@ -110,9 +110,10 @@ pub struct Row {
     pub known_rail_nats_per_km: f64,
     /// Where the forgotten evidence reaches the threshold, m (`None`: never).
     pub detected_at_m: Option<f64>,
-    /// The most a healthy vehicle within the tolerance gives the fault, nats/km.
+    /// The most a healthy vehicle at a corner of the tolerance box gives
+    /// the fault, nats/km (the box's inside is not searched).
     pub healthy_worst_nats_per_km: f64,
-    /// The threshold separates the fault from every such healthy vehicle.
+    /// The threshold separates the fault from every such corner vehicle.
     pub separable: bool,
 }
 
