@@ -708,9 +708,10 @@ impl<'d> Monitor<'d> {
     /// first tilt on, and each leak it knows corrects it. A
     /// grade or a tilted mounting does not leak (the fit divides it out);
     /// the part's offset does, and so does the train's own longitudinal
-    /// acceleration: an average whose speed moves by more than 0.02 m/s over
-    /// its 8.2 s (0.0025 m/s², half the leak precision's 0.005) is
-    /// scored with its own leak and corrects nothing (see
+    /// acceleration: an average whose segments' mean speed moves by more
+    /// than 0.018 m/s over its 7.2 s (0.0025 m/s², half the leak
+    /// precision's 0.005) is scored with its own leak and corrects nothing
+    /// (see
     /// [`crate::spectral`]'s leak estimate).
     pub fn tilt_bias(&self) -> f32 {
         self.tilt_bias

@@ -454,8 +454,6 @@ pub struct SpectralHealth {
     epoch_run_m: f32,
     /// The average's lowest and highest segment speed, m/s.
     epoch_range: (f32, f32),
-    /// The average's lowest and highest sample speed, m/s.
-    epoch_sample_range: (f32, f32),
     evidence: [f32; HYPOTHESES],
     scored_m: f32,
     reported: Option<Finding>,
@@ -507,7 +505,6 @@ impl SpectralHealth {
             epoch_speed: 0.0,
             epoch_run_m: 0.0,
             epoch_range: (f32::INFINITY, f32::NEG_INFINITY),
-            epoch_sample_range: (f32::INFINITY, f32::NEG_INFINITY),
             evidence: [0.0; HYPOTHESES],
             scored_m: 0.0,
             reported: None,
@@ -634,8 +631,6 @@ impl SpectralHealth {
         self.epoch_run_m += self.segment_run_m;
         let (elo, ehi) = self.epoch_range;
         self.epoch_range = (elo.min(speed), ehi.max(speed));
-        let (slo, shi) = self.epoch_sample_range;
-        self.epoch_sample_range = (slo.min(lo), shi.max(hi));
         if self.epoch_segments >= EPOCH_SEGMENTS {
             finding = self.end_epoch(design).or(finding);
         }
@@ -653,11 +648,14 @@ impl SpectralHealth {
         let n = f32::from(self.epoch_segments);
         let mut mean = self.epoch.map(|e| e.map(|v| v / n));
         // The train's mean acceleration over the average is at most its
-        // samples' speed spread over its length (more if segments were
-        // dropped between).
-        let duration_s = n * SEGMENT as f32 / design.rate_hz;
-        let (lo, hi) = self.epoch_sample_range;
-        let steady = hi - lo <= 0.5 * LEAK_PRECISION * crate::GRAVITY as f32 * duration_s;
+        // segments' mean speeds' spread over the time between the first
+        // and the last (more if segments were dropped between); means, as a
+        // board's speed signal jitters from sample to sample. One segment
+        // alone tells nothing of it.
+        let segment_s = SEGMENT as f32 / design.rate_hz;
+        let (lo, hi) = self.epoch_range;
+        let steady = n >= 2.0
+            && hi - lo <= 0.5 * LEAK_PRECISION * crate::GRAVITY as f32 * (n - 1.0) * segment_s;
         let keep = libm::expf(-self.leak_age_s / LEAK_MEMORY_S);
         let leak = (design.forward_bands > 0)
             .then(|| measure_vertical_leak(&mean, n, design.noise_psd))
@@ -695,7 +693,6 @@ impl SpectralHealth {
         self.epoch_speed = 0.0;
         self.epoch_run_m = 0.0;
         self.epoch_range = (f32::INFINITY, f32::NEG_INFINITY);
-        self.epoch_sample_range = (f32::INFINITY, f32::NEG_INFINITY);
         finding
     }
 
@@ -884,8 +881,9 @@ fn without_leak([zz, xx, re, im]: Spectrum, c: f32) -> Spectrum {
 /// together know it to [`LEAK_PRECISION`] (four would with nothing
 /// forgotten). An average is steady when the train's own acceleration,
 /// which leaks like a bias but changes from one average to the next, leaks
-/// at most half of [`LEAK_PRECISION`] in it: its samples' speeds within
-/// `LEAK_PRECISION g T / 2` over its length `T` (0.02 m/s at 8.2 s).
+/// at most half of [`LEAK_PRECISION`] in it: its segments' mean speeds
+/// within `LEAK_PRECISION g T / 2` over the time `T` from the first to the
+/// last (0.018 m/s over 7.2 s for eight), and at least two of them.
 /// Another average is taken by its own measurement alone and not
 /// combined.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -1241,6 +1239,24 @@ mod tests {
         assert_eq!(taken, None);
         assert_eq!(alone(20.0).1, None);
         assert_eq!(alone(400.0).1, Some(0.0));
+    }
+
+    /// A leak over [`MAX_LEAK`] is bad data, not measured; the pool ages
+    /// only by finite, positive time.
+    #[test]
+    fn an_implausible_leak_is_dropped_and_time_only_adds() {
+        let with_leak = |c: f32| {
+            let mean: [Spectrum; BINS] =
+                core::array::from_fn(|_| [1e-2, c * c * 1e-2, c * 1e-2, 0.0]);
+            measure_vertical_leak(&mean, 8.0, 6e-8).map(|e| e.c)
+        };
+        assert!(with_leak(0.1).is_some_and(|c| (c - 0.1).abs() < 1e-6));
+        assert_eq!(with_leak(0.3), None);
+        let mut health = SpectralHealth::new();
+        for dt in [1.5, f32::NAN, -2.0, f32::INFINITY, 0.5] {
+            health.elapse(dt);
+        }
+        assert_eq!(health.leak_age_s, 2.0);
     }
 
     /// Steady averages combine as the information-weighted mean, the

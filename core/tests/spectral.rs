@@ -330,8 +330,8 @@ fn leaks_taken(
 /// Parseval) is not taken until four steady averages pool to 4.6e-4
 /// (5.3e-4 after three; their information forgotten over 300 s); the board then corrects its bias by the pooled
 /// value, exact here. The same averages with the speed stepping by 0.05
-/// m/s between segments (the train's acceleration leaks like a bias that
-/// changes) are never pooled.
+/// m/s between segments, or ramping by 4 mm/s a segment (the train's
+/// acceleration leaks like a bias that changes), are never pooled.
 #[test]
 fn steady_averages_pool_a_leak_that_none_knows_alone() {
     let design = aalrt_design();
@@ -344,7 +344,7 @@ fn steady_averages_pool_a_leak_that_none_knows_alone() {
     let taken = leaks_taken(amplitude, leak, 5, |_| 5.56);
     assert_eq!(&taken[..3], &[None, None, None], "{taken:?}");
     let pooled = taken[3].expect("the fourth average pools the leak");
-    assert!((pooled - leak).abs() < 2e-5, "{pooled} against {leak}");
+    assert!((pooled - leak).abs() < 2e-6, "{pooled} against {leak}");
     // Corrected by it, the board's fit would leak no more. The data here
     // keep their leak, so the fifth average measures `leak` again against a
     // pool at 0: their information-weighted mean, the pool's four
@@ -355,9 +355,17 @@ fn steady_averages_pool_a_leak_that_none_knows_alone() {
         .exp();
     let want = leak / (1.0 + k * (1.0 + k + k * k + k * k * k));
     assert!(
-        taken[4].is_some_and(|c| (c - want).abs() < 2e-5),
+        taken[4].is_some_and(|c| (c - want).abs() < 2e-6),
         "{taken:?} against {want}"
     );
     let unsteady = leaks_taken(amplitude, leak, 5, |s| 5.56 + 0.05 * (s % 2) as f32);
     assert!(unsteady.iter().all(Option::is_none), "{unsteady:?}");
+    // A steady ramp inside the 1 % a segment and an average allow: 4 mm/s
+    // a segment (3.9 mm/s²) leaks more than half the precision's 4.9
+    // mm/s² and is never pooled; 2 mm/s a segment pools as if level.
+    let ramp = |rate: f32| leaks_taken(amplitude, leak, 5, move |s| 5.56 + rate * s as f32);
+    let fast = ramp(0.004);
+    assert!(fast.iter().all(Option::is_none), "{fast:?}");
+    let slow = ramp(0.002);
+    assert!(slow[3].is_some_and(|c| (c - leak).abs() < 2e-6), "{slow:?}");
 }

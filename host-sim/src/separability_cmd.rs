@@ -41,7 +41,7 @@ use crate::sensor_model::ADXL355_DEFAULT_ODR_HZ;
 use crate::vehicle::Vehicle;
 use clap::{Args, ValueEnum};
 use railmon_core::model::{self, Coord, Vertical6};
-use railmon_core::monitor::{MonitorConfig, MonitorDesign, OBSERVER_RATE_HZ};
+use railmon_core::monitor::{MonitorConfig, MonitorDesign};
 use railmon_core::observer::ObserverConfig;
 use railmon_core::params::{Param, VehicleParams};
 use railmon_core::response::coordinates;
@@ -180,8 +180,8 @@ fn fine_hann_kernel() -> Vec<f64> {
 }
 
 /// What-if: the spectral matrix of the board's vertical axis and a
-/// carbody-floor accelerometer above bogie 1 (`z̈_c + x θ̈_c`, `x` bogie 1's
-/// centre ahead of the carbody's) of `model`, per unit rail level: the
+/// carbody-floor accelerometer `floor_x_m` ahead of the carbody's centre
+/// (`z̈_c + x θ̈_c`; above bogie 1 its centre) of `model`, per unit rail level: the
 /// whole car's response to one rail under all four wheelsets
 /// ([`coordinates`]) times the prior's rail shape (the monitor's, see
 /// [`railmon_core::spectral`]), smoothed by `kernel` around each bin.
@@ -189,6 +189,7 @@ fn carbody_response(
     model: &Vertical6,
     prior: &ObserverConfig,
     board_x_m: f64,
+    floor_x_m: f64,
     speed: f64,
     bin_hz: f64,
     kernel: &[f64],
@@ -200,7 +201,6 @@ fn carbody_response(
     };
     let (bz, bp) = (index(Coord::BogieZ(1))?, index(Coord::BogiePitch(1))?);
     let (cz, cp) = (index(Coord::CarbodyZ)?, index(Coord::CarbodyPitch)?);
-    let floor_x = 0.5 * (model.wheel_x[0] + model.wheel_x[1]);
     let reach = (kernel.len() / 2) as f64;
     let mut out = [[0.0f32; 4]; BINS];
     for (i, bin) in out.iter_mut().enumerate() {
@@ -212,7 +212,7 @@ fn carbody_response(
                 .map_err(|e| Failure::Other(e.to_string()))?;
             let w2 = -omega * omega;
             let z = (q[bz] + q[bp].scale(board_x_m)).scale(w2);
-            let x = (q[cz] + q[cp].scale(floor_x)).scale(w2);
+            let x = (q[cz] + q[cp].scale(floor_x_m)).scale(w2);
             let o2 = (omega / speed).powi(2);
             let rail = 1.0 / ((o2 + prior.omega_r.powi(2)) * (o2 + prior.omega_c.powi(2)))
                 * prior.omega_s.powi(2)
@@ -258,9 +258,7 @@ fn responses(
                 .require(Param::BogieHalfWheelbase)
                 .map_err(|e| Failure::Other(e.to_string()))?;
             let board_x = config.mount_x_m.unwrap_or(half_wheelbase);
-            let bin_hz = ADXL355_DEFAULT_ODR_HZ
-                / (ADXL355_DEFAULT_ODR_HZ / OBSERVER_RATE_HZ).round()
-                / SEGMENT as f64;
+            let bin_hz = f64::from(design(*params)?.bin_hz);
             let healthy = model::vertical6(params).map_err(|e| Failure::Other(e.to_string()))?;
             speeds_m_s
                 .iter()
@@ -268,7 +266,16 @@ fn responses(
                     (0..hypotheses)
                         .map(|h| {
                             let m = suspension::hypothesis_model(&healthy, h);
-                            carbody_response(&m, &config.observer, board_x, v, bin_hz, kernel)
+                            let floor_x = 0.5 * (m.wheel_x[0] + m.wheel_x[1]);
+                            carbody_response(
+                                &m,
+                                &config.observer,
+                                board_x,
+                                floor_x,
+                                v,
+                                bin_hz,
+                                kernel,
+                            )
                         })
                         .collect()
                 })
@@ -304,12 +311,14 @@ fn parse_speeds(text: &str) -> Result<Vec<f64>, InputError> {
                 .trim()
                 .parse()
                 .map_err(|_| InputError::option("--speeds", format!("'{s}' is not a number")))?;
-            if v.is_finite() && (5.0..=200.0).contains(&v) {
+            // (Below 10 km/h the what-if's tenth-bin kernel, periodic over
+            // 10.24 s of lag, would alias the bogies' cross term back in.)
+            if v.is_finite() && (10.0..=200.0).contains(&v) {
                 Ok(v)
             } else {
                 Err(InputError::option(
                     "--speeds",
-                    format!("{v} km/h is not in [5, 200]"),
+                    format!("{v} km/h is not in [10, 200]"),
                 ))
             }
         })
@@ -485,9 +494,38 @@ mod tests {
     #[test]
     fn speeds_are_checked() {
         assert_eq!(parse_speeds("20, 40").unwrap(), vec![20.0, 40.0]);
-        for bad in ["", "forty", "0", "40,nan", "500"] {
+        for bad in ["", "forty", "0", "5", "40,nan", "500"] {
             assert!(parse_speeds(bad).is_err(), "{bad}");
         }
+    }
+
+    /// The floor above bogie 1 is the end whose secondary suspension it
+    /// rides on: a broken secondary spring 1 changes its spectrum (2–10 Hz)
+    /// far more than the floor's above bogie 2 (the position's sign).
+    /// Measured: a mean |ln| change of 0.56 against 0.047.
+    #[test]
+    fn a_broken_secondary_spring_1_shows_most_above_bogie_1() {
+        let params = railmon_core::presets::AALRT.params;
+        let healthy = model::vertical6(&params).unwrap();
+        // Secondary spring 1 broken (suspension::ELEMENTS order).
+        let broken = suspension::hypothesis_model(&healthy, 10);
+        let prior = MonitorConfig::new(params, ADXL355_DEFAULT_ODR_HZ).observer;
+        let kernel = fine_hann_kernel();
+        let bogie_1 = 0.5 * (healthy.wheel_x[0] + healthy.wheel_x[1]);
+        let change = |floor_x: f64| {
+            let floor = |m: &Vertical6| {
+                carbody_response(m, &prior, 0.95, floor_x, 40.0 / 3.6, 250.0 / 256.0, &kernel)
+                    .unwrap()
+            };
+            let (h, b) = (floor(&healthy), floor(&broken));
+            // Mean |ln| ratio of the floor channel over the first eight bins.
+            (0..8).map(|k| (b[k][1] / h[k][1]).ln().abs()).sum::<f32>() / 8.0
+        };
+        let (front, rear) = (change(bogie_1), change(-bogie_1));
+        assert!(
+            front > 5.0 * rear,
+            "above bogie 1 {front}, above bogie 2 {rear}"
+        );
     }
 
     #[test]
