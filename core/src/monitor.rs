@@ -100,6 +100,45 @@ pub const BIAS_WARMUP_S: f64 = 2.0;
 /// the position, which is outside the monitor.
 pub const SPEED_HOLD_S: f64 = 2.0;
 
+/// Time constant of the train's own acceleration as the monitor takes it
+/// from the speed signal (a low-passed derivative), s. The forward axis
+/// reads it beside the bogie's tilt: a tram braking at 1 m/s² is a tilt of
+/// 0.1 rad to the observer, which diverged at every stop (14 resets in
+/// 1.5 km with a stop every 300 m at 40 km/h). Its lag leaves `τ j` of a
+/// jerk `j` (1 m/s³: 0.05 m/s²); a shorter one passes more of a coarse
+/// speed signal's steps (a step of `Δv` adds `Δv/τ` decaying over `τ`).
+pub const TRAIN_ACCEL_TAU_S: f64 = 0.05;
+
+/// The train's longitudinal acceleration from its speed, m/s²: the speed's
+/// derivative low-passed over [`TRAIN_ACCEL_TAU_S`]; 0 until two speeds
+/// less than [`SPEED_HOLD_S`] apart are known.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct TrainAcceleration {
+    last: Option<(f64, f32)>,
+    value: f32,
+}
+
+impl TrainAcceleration {
+    /// Takes the speed `speed` (m/s) known at `t` (s); the acceleration.
+    fn update(&mut self, t: f64, speed: f32) -> f32 {
+        match self.last {
+            Some((t0, v0)) if t > t0 && t - t0 <= SPEED_HOLD_S => {
+                let dt = t - t0;
+                let share = (dt / TRAIN_ACCEL_TAU_S).min(1.0) as f32;
+                let raw = (speed - v0) / dt as f32;
+                self.value += share * (raw - self.value);
+            }
+            Some((t0, _)) if t <= t0 => return self.value,
+            _ => self.value = 0.0,
+        }
+        if !self.value.is_finite() {
+            self.value = 0.0;
+        }
+        self.last = Some((t, speed));
+        self.value
+    }
+}
+
 /// What the monitor is set up with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "bake", derive(databake::Bake), databake(path = railmon_core::monitor))]
@@ -430,6 +469,8 @@ pub struct Monitor<'d> {
     counters: Counters,
     /// The last known speed and its time (see [`SPEED_HOLD_S`]).
     last_speed: Option<(f64, f32)>,
+    /// The train's own acceleration, which the forward axis reads.
+    train_accel: TrainAcceleration,
     /// The sensor checks had a bias step raised at the last sample.
     bias_step: bool,
     /// The forward axis's bias as the tilt fit takes it off, m/s²: the
@@ -479,6 +520,7 @@ impl<'d> Monitor<'d> {
             estimate: Estimate::default(),
             counters: Counters::default(),
             last_speed: None,
+            train_accel: TrainAcceleration::default(),
             bias_step: false,
             tilt_bias: None,
             blind_steps: 0,
@@ -585,6 +627,7 @@ impl<'d> Monitor<'d> {
         let speed_used = if speed_ok {
             if t.is_finite() {
                 self.last_speed = Some((t, sample.speed_m_s));
+                self.train_accel.update(t, sample.speed_m_s);
             }
             Some(sample.speed_m_s)
         } else {
@@ -624,7 +667,9 @@ impl<'d> Monitor<'d> {
         }
         let y = if verdict.usable && speed_used.is_some() {
             let g = crate::GRAVITY as f32;
-            Some([sample.accel_m_s2[2] - g, sample.accel_m_s2[0]])
+            // The forward axis less the train's own acceleration.
+            let forward = sample.accel_m_s2[0] - self.train_accel.value;
+            Some([sample.accel_m_s2[2] - g, forward])
         } else {
             None
         };
@@ -985,6 +1030,35 @@ impl<'d> Monitor<'d> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The train's acceleration from its speed: a 1 m/s² ramp at 1 kHz is
+    /// followed to 1 % after 5 τ; a speed signal in 0.01 km/h steps stays
+    /// within 0.06 m/s² of it; a gap over the hold starts again from 0; a
+    /// time that does not advance changes nothing.
+    #[test]
+    fn the_trains_acceleration_follows_its_speed() {
+        let mut a = TrainAcceleration::default();
+        let mut got = 0.0;
+        for k in 0..1000 {
+            let t = f64::from(k) * 1e-3;
+            got = a.update(t, 5.0 + t as f32);
+            if t >= 5.0 * TRAIN_ACCEL_TAU_S {
+                assert!((got - 1.0).abs() < 0.01, "{got} at {t} s");
+            }
+        }
+        assert_eq!(a.update(0.999, 99.0), got);
+        assert_eq!(a.update(0.999 + SPEED_HOLD_S + 0.1, 6.0), 0.0);
+        let step = 0.01 / 3.6;
+        let mut q = TrainAcceleration::default();
+        for k in 0..2000 {
+            let t = f64::from(k) * 1e-3;
+            let v = (5.0 + 0.5 * t as f32) / step;
+            let got = q.update(t, v.floor() * step);
+            if t > 0.5 {
+                assert!((got - 0.5).abs() < 0.06, "{got} at {t} s");
+            }
+        }
+    }
 
     #[test]
     fn the_spectral_design_alone_is_the_monitors() {

@@ -57,6 +57,7 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         track: None,
         synthetic: None,
         speed: SPEED_KMH,
+        stops: None,
         preset: Some("aalrt".into()),
         vehicle: None,
         sensor: "adxl355".into(),

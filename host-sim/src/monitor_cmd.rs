@@ -6,7 +6,7 @@ use crate::monitor_eval::{
     comfort_score, compare_d1, sensor_fault_scores, suspension_score, track_score, ComfortRow,
     ComfortScore, SensorFaultScore, SuspensionScore, TrackScore,
 };
-use crate::monitor_run::{mismatched, run, InjectedFault, RunOutput, Scenario};
+use crate::monitor_run::{mismatched, run, InjectedFault, RunOutput, Scenario, Stops};
 use crate::output::{create_dir, write_file};
 use crate::plot::{write_png, Chart};
 use crate::sensor_model::{Adxl355, Mounting, Range, SensorModel, ADXL355_DEFAULT_ODR_HZ};
@@ -34,9 +34,13 @@ pub struct MonitorArgs {
     /// Synthetic track, e.g. `fra:5,track_length=2000,seed=3`, `german:low`.
     #[arg(long, value_name = "SPEC")]
     pub synthetic: Option<String>,
-    /// Constant speed, km/h.
+    /// Cruising speed, km/h.
     #[arg(long, value_name = "KMH")]
     pub speed: f64,
+    /// Stop every EVERY_M metres: brake to rest, wait, accelerate back;
+    /// EVERY_M[:DWELL_S[:ACCEL_M_S2]] (default dwell 20 s, ±1.0 m/s²).
+    #[arg(long, value_name = "EVERY_M[:DWELL_S[:ACCEL]]")]
+    pub stops: Option<String>,
     /// Built-in vehicle (aalrt, thesis) for both plant and monitor.
     #[arg(long, value_name = "NAME", conflicts_with = "vehicle")]
     pub preset: Option<String>,
@@ -81,12 +85,47 @@ pub struct MonitorArgs {
     pub json: bool,
 }
 
+/// `--stops EVERY_M[:DWELL_S[:ACCEL_M_S2]]`.
+pub fn parse_stops(text: &str) -> Result<Stops, InputError> {
+    let mut parts = text.split(':');
+    let mut field = |name: &str, default: Option<f64>, ok: fn(f64) -> bool| {
+        let value = match (parts.next(), default) {
+            (Some(p), _) => p.trim().parse::<f64>().ok(),
+            (None, d) => d,
+        };
+        value.filter(|v| v.is_finite() && ok(*v)).ok_or_else(|| {
+            InputError::option(
+                "--stops",
+                format!("{name} in '{text}' is missing or out of range"),
+            )
+        })
+    };
+    let stops = Stops {
+        every_m: field("EVERY_M (> 50 m)", None, |v| v > 50.0)?,
+        dwell_s: field("DWELL_S (0 to 600 s)", Some(20.0), |v| {
+            (0.0..=600.0).contains(&v)
+        })?,
+        accel_m_s2: field("ACCEL (0.1 to 3 m/s²)", Some(1.0), |v| {
+            (0.1..=3.0).contains(&v)
+        })?,
+    };
+    if parts.next().is_some() {
+        return Err(InputError::option(
+            "--stops",
+            format!("'{text}' has more than three fields"),
+        ));
+    }
+    Ok(stops)
+}
+
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct MonitorSummary {
     pub vehicle: String,
     pub track: String,
     pub speed_kmh: f64,
+    /// `--stops` as given, if any.
+    pub stops: Option<String>,
     pub distance_m: f64,
     pub sensor: String,
     /// The ADXL355's range, ±g.
@@ -229,6 +268,7 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         faults: &faults,
         track: &track,
         speed_m_s: speed,
+        stops: args.stops.as_deref().map(parse_stops).transpose()?,
         distance_m: distance,
         sensor,
         mounting: Mounting::over_leading_wheelset(half_wheelbase),
@@ -284,6 +324,7 @@ pub fn monitor(args: &MonitorArgs, progress: bool) -> Result<MonitorOutput, Fail
         vehicle: vehicle.name.clone(),
         track: source,
         speed_kmh: args.speed,
+        stops: args.stops.clone(),
         distance_m: distance,
         sensor: args.sensor.clone(),
         sensor_range_g: args.range,

@@ -237,6 +237,127 @@ fn resting_state<const S: usize, const U: usize>(
     }
 }
 
+/// A tram's stops along the run: every `every_m` it brakes at
+/// `accel_m_s2` to rest, waits `dwell_s`, and accelerates back at the same
+/// rate (light rail in service: about 1.0–1.3 m/s²), its jerk limited to
+/// [`JERK_M_S3`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stops {
+    pub every_m: f64,
+    pub dwell_s: f64,
+    pub accel_m_s2: f64,
+}
+
+/// The jerk a tram's traction and brake control allow, m/s³ (passenger
+/// comfort; light-rail specifications ask about 1.0–1.5).
+pub const JERK_M_S3: f64 = 1.0;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    Cruising,
+    Braking,
+    Dwelling { until_s: f64 },
+    Accelerating,
+}
+
+/// The train's speed, sample by sample: the cruising speed throughout, or
+/// with [`Stops`]. Its distance is the sum of speed × period, as the
+/// monitor sums it.
+struct Drive {
+    cruise_m_s: f64,
+    stops: Option<Stops>,
+    phase: Phase,
+    /// Distance run, m.
+    run_m: f64,
+    speed_m_s: f64,
+    accel_m_s2: f64,
+    next_stop_m: f64,
+}
+
+impl Drive {
+    fn new(cruise_m_s: f64, stops: Option<Stops>) -> Self {
+        Self {
+            cruise_m_s,
+            stops,
+            phase: Phase::Cruising,
+            run_m: 0.0,
+            speed_m_s: cruise_m_s,
+            accel_m_s2: 0.0,
+            next_stop_m: stops.map_or(f64::INFINITY, |s| s.every_m),
+        }
+    }
+
+    /// The longest a run of `distance_m` can take, s.
+    fn duration_bound_s(&self, distance_m: f64) -> f64 {
+        let cruise = distance_m / self.cruise_m_s;
+        match self.stops {
+            None => cruise,
+            Some(s) => {
+                let count = (distance_m / s.every_m).floor();
+                let jerk = s.accel_m_s2 / JERK_M_S3;
+                cruise + count * (s.dwell_s + self.cruise_m_s / s.accel_m_s2 + 2.0 * jerk) + 1.0
+            }
+        }
+    }
+
+    /// Advances from sample `k` (time `k · period`) to the next; the train's
+    /// acceleration over it, m/s².
+    fn step(&mut self, k: usize, period: f64) -> f64 {
+        let (v, t) = (self.speed_m_s, k as f64 * period);
+        let Some(stops) = self.stops else {
+            // (At one speed, `v t` as a product: runs without stops stay
+            // what they were.)
+            self.run_m = v * ((k + 1) as f64 * period);
+            return 0.0;
+        };
+        self.run_m += v * period;
+        let a_max = stops.accel_m_s2;
+        // Brake so as to stop near the stop: the distance at full braking
+        // plus the jerk's ramps.
+        let braking_m = v * v / (2.0 * a_max) + v * a_max / (2.0 * JERK_M_S3);
+        if matches!(self.phase, Phase::Cruising | Phase::Accelerating)
+            && self.next_stop_m - self.run_m <= braking_m
+        {
+            self.phase = Phase::Braking;
+        }
+        // The acceleration aimed at: full, easing off (`√(2 J Δv)`) so that
+        // it reaches 0 with the speed.
+        let target = match self.phase {
+            Phase::Cruising => 0.0,
+            Phase::Braking => -a_max.min((2.0 * JERK_M_S3 * v).sqrt()),
+            Phase::Accelerating => a_max.min((2.0 * JERK_M_S3 * (self.cruise_m_s - v)).sqrt()),
+            Phase::Dwelling { until_s } => {
+                if t >= until_s {
+                    self.phase = Phase::Accelerating;
+                }
+                0.0
+            }
+        };
+        let change = (target - self.accel_m_s2).clamp(-JERK_M_S3 * period, JERK_M_S3 * period);
+        self.accel_m_s2 += change;
+        self.speed_m_s = v + self.accel_m_s2 * period;
+        // At rest, or back at the cruise, within the period: the last
+        // step is the part of it that gets there.
+        match self.phase {
+            Phase::Braking if self.speed_m_s <= 1e-6 => {
+                self.speed_m_s = 0.0;
+                self.accel_m_s2 = 0.0;
+                self.phase = Phase::Dwelling {
+                    until_s: t + stops.dwell_s,
+                };
+                self.next_stop_m += stops.every_m;
+            }
+            Phase::Accelerating if self.speed_m_s >= self.cruise_m_s - 1e-6 => {
+                self.speed_m_s = self.cruise_m_s;
+                self.accel_m_s2 = 0.0;
+                self.phase = Phase::Cruising;
+            }
+            _ => {}
+        }
+        (self.speed_m_s - v) / period
+    }
+}
+
 /// The scenario of a run.
 pub struct Scenario<'a> {
     pub design: &'a MonitorDesign,
@@ -244,7 +365,10 @@ pub struct Scenario<'a> {
     pub plant_params: VehicleParams,
     pub faults: &'a [Fault],
     pub track: &'a TrackProfile,
+    /// The cruising speed.
     pub speed_m_s: f64,
+    /// Stops on the way, if any.
+    pub stops: Option<Stops>,
     /// Wheelset 1's run, m.
     pub distance_m: f64,
     pub sensor: SensorModel,
@@ -302,8 +426,8 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     ];
     let rail = TrackRail::interpolated(s.track, s.rail);
     let start_m = rail.extent_m().0;
-    let v = s.speed_m_s;
-    let steps = (s.distance_m / v / period).ceil() as usize;
+    let mut drive = Drive::new(s.speed_m_s, s.stops);
+    let steps = (drive.duration_bound_s(s.distance_m) / period).ceil() as usize;
     if steps == 0 || steps > 200_000_000 {
         return Err(InputError::option("--distance", "the run must be 1 to 2e8 samples").into());
     }
@@ -327,8 +451,9 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     let mut events = Vec::new();
     let mut x = resting_state(
         &ss,
-        &wheel_inputs::<W, U>(&plant.wheel_x, &rail, start_m, v),
+        &wheel_inputs::<W, U>(&plant.wheel_x, &rail, start_m, s.speed_m_s),
     );
+    let mut samples = 0;
     let mut stuck: Option<[f32; 3]> = None;
     let window_m = f64::from(s.design.config.suspension.window_m);
     let mut margin_sum = [0.0f64; railmon_core::suspension::HYPOTHESES];
@@ -338,8 +463,13 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     let mut at_500_m = None;
     let progress_every = (steps / 100).max(1);
     for k in 0..=steps {
+        if s.stops.is_some() && drive.run_m > s.distance_m {
+            break;
+        }
+        samples += 1;
         let t = k as f64 * period;
-        let pos = start_m + v * t;
+        let (pos, v) = (start_m + drive.run_m, drive.speed_m_s);
+        let a_train = drive.step(k, period);
         let u = wheel_inputs::<W, U>(&plant.wheel_x, &rail, pos, v);
         let mut acc = [0.0; N];
         acc_a.mul_add(&x, &mut acc);
@@ -349,7 +479,8 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
             true_wb[p].push(wb[p].process(a));
             true_wk[p].push(wk[p].process(a));
         }
-        let f = specific_force(&s.mounting, acc[bz], 0.0, x[bp], acc[bp]);
+        // The forward axis also reads the train's own acceleration.
+        let f = specific_force(&s.mounting, acc[bz], a_train, x[bp], acc[bp]);
         let (accel, saturated) = sensor.read(f);
         let mut sample = Sample {
             time_s: t,
@@ -452,7 +583,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         sample_rate_hz: fs,
         true_wb,
         true_wk,
-        samples: steps + 1,
+        samples,
         counters: monitor.counters(),
         plant_dt_s: dt,
         suspension_margins: (margin_n > 0)
@@ -461,4 +592,72 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         suspension_at_500_m: at_500_m,
         suspension_scored_m: monitor.suspension_scored_m(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Stops every 300 m at 40 km/h (10 s, 1 m/s², jerk 1 m/s³): the speed
+    /// comes to rest near each stop and back to the cruise, the
+    /// acceleration never past 1 m/s² nor changing faster than the jerk
+    /// (but for the last 0.03 m/s² as it comes to rest), the run within
+    /// `duration_bound_s`.
+    #[test]
+    fn a_tram_brakes_to_each_stop_and_back() {
+        let stops = Stops {
+            every_m: 300.0,
+            dwell_s: 10.0,
+            accel_m_s2: 1.0,
+        };
+        let cruise = 40.0 / 3.6;
+        let mut drive = Drive::new(cruise, Some(stops));
+        let period = 1e-3;
+        let bound = drive.duration_bound_s(1000.0);
+        let (mut last_a, mut rests) = (0.0f64, Vec::new());
+        let mut k = 0;
+        while drive.run_m < 1000.0 {
+            let was = drive.speed_m_s;
+            let a = drive.step(k, period);
+            assert!(a.abs() <= 1.0 + 1e-9, "{a} at {k}");
+            // (The last step to rest or to the cruise ends what is left
+            // of the ramp, some 0.03 m/s².)
+            let ending = drive.speed_m_s == 0.0 || drive.speed_m_s == cruise;
+            let jerk = if ending {
+                0.05
+            } else {
+                JERK_M_S3 * period + 1e-9
+            };
+            assert!((a - last_a).abs() <= jerk, "jerk at {k}: {last_a} to {a}");
+            assert!((0.0..=cruise).contains(&drive.speed_m_s));
+            if was > 0.0 && drive.speed_m_s == 0.0 {
+                rests.push(drive.run_m);
+            }
+            last_a = a;
+            k += 1;
+        }
+        assert!(
+            (k as f64 * period) < bound,
+            "{} s over {bound}",
+            k as f64 * period
+        );
+        assert_eq!(rests.len(), 3, "{rests:?}");
+        for (r, want) in rests.iter().zip([300.0, 600.0, 900.0]) {
+            assert!(
+                (r - want).abs() < 0.5,
+                "at rest at {r} m, the stop at {want}"
+            );
+        }
+        assert_eq!(drive.speed_m_s, cruise);
+    }
+
+    /// Without stops the run is `v t` as before.
+    #[test]
+    fn without_stops_the_speed_is_constant() {
+        let mut drive = Drive::new(10.0, None);
+        for k in 0..1000 {
+            assert_eq!(drive.step(k, 1e-3), 0.0);
+        }
+        assert_eq!(drive.run_m, 10.0 * (1000.0 * 1e-3));
+    }
 }

@@ -204,6 +204,58 @@ fn a_broken_spring_2_at_20_km_h_is_named_through_the_pooled_leak() {
     assert!(f.fraction < 0.25 && f.distance_m < 600.0, "{f:?}");
 }
 
+/// A tram stopping every 300 m (10 s, braking and accelerating at 1.0
+/// m/s², jerk 1 m/s³) at 40 km/h, healthy, `--mismatch 10`: its forward
+/// axis reads the train's own acceleration (0.1 g), which the monitor takes
+/// off through the speed's derivative. Before that the observer diverged at
+/// every brake application and every start (14 resets in 1.5 km, nothing
+/// scored). Measured on 900 m: the start-up reset and one per stop only,
+/// no suspension event (455 m scored, no hypothesis over healthy; 8.5
+/// nats at most on 1.5 km), a broken damper 1 on the same run named at
+/// 216 m.
+#[test]
+fn a_tram_that_stops_every_300_m_runs_through_its_stops() {
+    use railmon_core::event::{EventKind, ResetReason};
+    let track = "fra:5,track_length=900,seed=3";
+    let stops = ["--stops", "300:10", "--mismatch", "10"];
+    let out = monitor(&args_on(track, &stops), false).unwrap();
+    let resets: Vec<_> = out
+        .run
+        .events
+        .iter()
+        .filter_map(|e| match e.kind {
+            EventKind::FilterReset { reason } => Some(reason),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(resets[0], ResetReason::Startup);
+    assert!(
+        resets[1..].iter().all(|r| *r == ResetReason::SpeedRange) && resets.len() == 4,
+        "{resets:?}"
+    );
+    assert!(out.summary.sensor_fault_events.is_empty());
+    // Braking and starting are not scored (the speed moves within a
+    // segment): about half the run is.
+    let s = &out.summary;
+    assert!(s.suspension_fault.is_none(), "{:?}", s.suspension_fault);
+    assert!(s.suspension_scored_m > 300.0, "{} m", s.suspension_scored_m);
+    let largest = s
+        .suspension_peaks
+        .iter()
+        .map(|h| h.peak_margin.unwrap())
+        .fold(f32::NEG_INFINITY, f32::max);
+    eprintln!(
+        "scored {} m, largest margin {largest}",
+        s.suspension_scored_m
+    );
+    assert!(largest < 50.0, "{:?}", s.suspension_peaks);
+    let faulted = [&stops[..], &["--fault", "primary.damper.1=0"]].concat();
+    let out = monitor(&args_on(track, &faulted), false).unwrap();
+    let f = out.summary.suspension_fault.as_ref().unwrap();
+    assert_eq!(f.element, "primary.damper.1");
+    assert!(f.distance_m < 500.0, "{f:?}");
+}
+
 /// One injected kind, alone, at 10 s for 1 s on FRA 5 at 40 km/h (ADXL355
 /// on ±4 g): reported within 1 s as a kind that names it (issue 5's target;
 /// measured ≤ 0.59 s over the whole grid of `scripts/evaluate_sensor_faults.py`),
@@ -299,4 +351,17 @@ fn recovery_time_is_when_the_rolling_error_last_leaves_the_tolerance() {
     assert!((r - 10.5).abs() < 0.02, "{r}");
     assert_eq!(recovery_time(&series(None)[..2000], 0.0, 0.4), None);
     assert_eq!(recovery_time(&series(None), 3.0, 0.4), Some(0.0));
+}
+
+#[test]
+fn stops_are_parsed_with_their_defaults_and_checked() {
+    use railmon_sim::monitor_cmd::parse_stops;
+    let s = parse_stops("300").unwrap();
+    assert_eq!((s.every_m, s.dwell_s, s.accel_m_s2), (300.0, 20.0, 1.0));
+    let s = parse_stops("450:0:1.3").unwrap();
+    assert_eq!((s.every_m, s.dwell_s, s.accel_m_s2), (450.0, 0.0, 1.3));
+    for bad in ["", "30", "300:x", "300:10:5", "300:-1", "300:10:1:1", "nan"] {
+        let e = parse_stops(bad).unwrap_err().to_string();
+        assert!(e.contains("--stops"), "{bad}: {e}");
+    }
 }
