@@ -109,8 +109,15 @@ pub const SPEED_HOLD_S: f64 = 2.0;
 /// speed signal's steps (a step of `Δv` adds `Δv/τ` decaying over `τ`).
 pub const TRAIN_ACCEL_TAU_S: f64 = 0.05;
 
+/// The most a train's speed is believed to change, m/s²: a light-rail
+/// vehicle's emergency braking with track brakes is about 2.5–3. A speed
+/// signal that jumps faster (a glitch, a stop signalled at once, a sliding
+/// axle) is taken at this.
+pub const TRAIN_ACCEL_MAX_M_S2: f32 = 3.0;
+
 /// The train's longitudinal acceleration from its speed, m/s²: the speed's
-/// derivative low-passed over [`TRAIN_ACCEL_TAU_S`]; 0 until two speeds
+/// derivative (bounded by [`TRAIN_ACCEL_MAX_M_S2`]) low-passed over
+/// [`TRAIN_ACCEL_TAU_S`]; 0 until two speeds
 /// less than [`SPEED_HOLD_S`] apart are known.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TrainAcceleration {
@@ -125,7 +132,8 @@ impl TrainAcceleration {
             Some((t0, v0)) if t > t0 && t - t0 <= SPEED_HOLD_S => {
                 let dt = t - t0;
                 let share = (dt / TRAIN_ACCEL_TAU_S).min(1.0) as f32;
-                let raw = (speed - v0) / dt as f32;
+                let raw =
+                    ((speed - v0) / dt as f32).clamp(-TRAIN_ACCEL_MAX_M_S2, TRAIN_ACCEL_MAX_M_S2);
                 self.value += share * (raw - self.value);
             }
             Some((t0, _)) if t <= t0 => return self.value,
@@ -1032,7 +1040,8 @@ mod tests {
     use super::*;
 
     /// The train's acceleration from its speed: a 1 m/s² ramp at 1 kHz is
-    /// followed to 1 % after 5 τ; a speed signal in 0.01 km/h steps stays
+    /// followed to 1 % after 5 τ; a jump is bounded; a speed signal in
+    /// 0.01 km/h steps stays
     /// within 0.06 m/s² of it; a gap over the hold starts again from 0; a
     /// time that does not advance changes nothing.
     #[test]
@@ -1047,6 +1056,11 @@ mod tests {
             }
         }
         assert_eq!(a.update(0.999, 99.0), got);
+        // A speed that jumps by 94 m/s in 1 ms is taken at 3 m/s².
+        let share = (1e-3 / TRAIN_ACCEL_TAU_S) as f32;
+        let jumped = a.update(1.0, 99.0);
+        let want = got + share * (TRAIN_ACCEL_MAX_M_S2 - got);
+        assert!((jumped - want).abs() < 1e-5, "{jumped} against {want}");
         assert_eq!(a.update(0.999 + SPEED_HOLD_S + 0.1, 6.0), 0.0);
         let step = 0.01 / 3.6;
         let mut q = TrainAcceleration::default();
