@@ -117,32 +117,49 @@ pub const TRAIN_ACCEL_MAX_M_S2: f32 = 3.0;
 
 /// The train's longitudinal acceleration from its speed, m/s²: the speed's
 /// derivative (bounded by [`TRAIN_ACCEL_MAX_M_S2`]) low-passed over
-/// [`TRAIN_ACCEL_TAU_S`]; 0 until two speeds
-/// less than [`SPEED_HOLD_S`] apart are known.
+/// [`TRAIN_ACCEL_TAU_S`]; 0 until two speeds less than [`SPEED_HOLD_S`]
+/// apart are known. (f32 throughout, on the sample steps the monitor
+/// already takes: a board runs it every sample, and f64 is software on its
+/// FPU.)
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TrainAcceleration {
-    last: Option<(f64, f32)>,
+    last_speed: Option<f32>,
+    /// Time since `last_speed`, s.
+    since_s: f32,
     value: f32,
 }
 
 impl TrainAcceleration {
-    /// Takes the speed `speed` (m/s) known at `t` (s); the acceleration.
-    fn update(&mut self, t: f64, speed: f32) -> f32 {
-        match self.last {
-            Some((t0, v0)) if t > t0 && t - t0 <= SPEED_HOLD_S => {
-                let dt = t - t0;
-                let share = (dt / TRAIN_ACCEL_TAU_S).min(1.0) as f32;
-                let raw =
-                    ((speed - v0) / dt as f32).clamp(-TRAIN_ACCEL_MAX_M_S2, TRAIN_ACCEL_MAX_M_S2);
-                self.value += share * (raw - self.value);
+    /// Takes a sample `dt` s after the last one, with the train's speed if
+    /// known (m/s); the acceleration.
+    fn update(&mut self, dt: f32, speed: Option<f32>) -> f32 {
+        if dt.is_finite() && dt > 0.0 {
+            self.since_s += dt;
+        }
+        let Some(v) = speed else {
+            return self.value;
+        };
+        let dt = self.since_s;
+        match self.last_speed {
+            Some(v0) if dt > 0.0 && dt <= SPEED_HOLD_S as f32 => {
+                let bound = TRAIN_ACCEL_MAX_M_S2 * dt;
+                let dv = (v - v0).clamp(-bound, bound);
+                let tau = TRAIN_ACCEL_TAU_S as f32;
+                self.value = if dt < tau {
+                    // a += (dt/τ)(Δv/dt − a)
+                    self.value + (dv - dt * self.value) * (1.0 / tau)
+                } else {
+                    dv / dt
+                };
             }
-            Some((t0, _)) if t <= t0 => return self.value,
+            Some(_) if dt <= 0.0 => return self.value,
             _ => self.value = 0.0,
         }
         if !self.value.is_finite() {
             self.value = 0.0;
         }
-        self.last = Some((t, speed));
+        self.last_speed = Some(v);
+        self.since_s = 0.0;
         self.value
     }
 }
@@ -635,7 +652,6 @@ impl<'d> Monitor<'d> {
         let speed_used = if speed_ok {
             if t.is_finite() {
                 self.last_speed = Some((t, sample.speed_m_s));
-                self.train_accel.update(t, sample.speed_m_s);
             }
             Some(sample.speed_m_s)
         } else {
@@ -646,9 +662,11 @@ impl<'d> Monitor<'d> {
         };
         let period = 1.0 / self.design.config.sample_rate_hz;
         let mut estimated = false;
+        let known_speed = speed_ok.then_some(sample.speed_m_s);
         match self.last_time_s {
             Some(last) if t.is_finite() && t > last => {
                 let dt = t - last;
+                self.train_accel.update(dt as f32, known_speed);
                 if let Some(v) = speed_used {
                     self.distance_m += f64::from(v) * dt;
                 }
@@ -668,7 +686,9 @@ impl<'d> Monitor<'d> {
                 // Time did not advance (or is not finite): the sample is not used.
                 return self.output(false);
             }
-            None => {}
+            None => {
+                self.train_accel.update(0.0, known_speed);
+            }
         }
         if t.is_finite() {
             self.last_time_s = Some(t);
@@ -1047,27 +1067,31 @@ mod tests {
     #[test]
     fn the_trains_acceleration_follows_its_speed() {
         let mut a = TrainAcceleration::default();
-        let mut got = 0.0;
-        for k in 0..1000 {
-            let t = f64::from(k) * 1e-3;
-            got = a.update(t, 5.0 + t as f32);
-            if t >= 5.0 * TRAIN_ACCEL_TAU_S {
+        let mut got = a.update(0.0, Some(5.0));
+        for k in 1..1000 {
+            let t = k as f32 * 1e-3;
+            got = a.update(1e-3, Some(5.0 + t));
+            if t >= 5.0 * TRAIN_ACCEL_TAU_S as f32 {
                 assert!((got - 1.0).abs() < 0.01, "{got} at {t} s");
             }
         }
-        assert_eq!(a.update(0.999, 99.0), got);
-        // A speed that jumps by 94 m/s in 1 ms is taken at 3 m/s².
-        let share = (1e-3 / TRAIN_ACCEL_TAU_S) as f32;
-        let jumped = a.update(1.0, 99.0);
+        // Time that does not pass changes nothing; an unknown speed holds.
+        assert_eq!(a.update(0.0, Some(99.0)), got);
+        assert_eq!(a.update(1e-3, None), got);
+        // A speed that jumps by 94 m/s over those 2 ms is taken at 3 m/s².
+        let share = (2e-3 / TRAIN_ACCEL_TAU_S) as f32;
+        let jumped = a.update(1e-3, Some(99.0));
         let want = got + share * (TRAIN_ACCEL_MAX_M_S2 - got);
-        assert!((jumped - want).abs() < 1e-5, "{jumped} against {want}");
-        assert_eq!(a.update(0.999 + SPEED_HOLD_S + 0.1, 6.0), 0.0);
+        assert!((jumped - want).abs() < 1e-4, "{jumped} against {want}");
+        // A speed unknown for longer than the hold starts again from 0.
+        assert_eq!(a.update(SPEED_HOLD_S as f32 + 0.1, None), jumped);
+        assert_eq!(a.update(1e-3, Some(6.0)), 0.0);
         let step = 0.01 / 3.6;
         let mut q = TrainAcceleration::default();
         for k in 0..2000 {
-            let t = f64::from(k) * 1e-3;
-            let v = (5.0 + 0.5 * t as f32) / step;
-            let got = q.update(t, v.floor() * step);
+            let t = k as f32 * 1e-3;
+            let v = (5.0 + 0.5 * t) / step;
+            let got = q.update(1e-3, Some(v.floor() * step));
             if t > 0.5 {
                 assert!((got - 0.5).abs() < 0.06, "{got} at {t} s");
             }
