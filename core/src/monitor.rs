@@ -1060,10 +1060,9 @@ mod tests {
     use super::*;
 
     /// The train's acceleration from its speed: a 1 m/s² ramp at 1 kHz is
-    /// followed to 1 % after 5 τ; a jump is bounded; a speed signal in
-    /// 0.01 km/h steps stays
-    /// within 0.06 m/s² of it; a gap over the hold starts again from 0; a
-    /// time that does not advance changes nothing.
+    /// followed to 1 % after 5 τ; time that does not advance changes
+    /// nothing; a jump is bounded; a gap over the hold starts again from 0;
+    /// a speed signal in 0.01 km/h steps stays within 0.06 m/s² of it.
     #[test]
     fn the_trains_acceleration_follows_its_speed() {
         let mut a = TrainAcceleration::default();
