@@ -105,9 +105,21 @@ pub const SPEED_HOLD_S: f64 = 2.0;
 /// reads it beside the bogie's tilt: a tram braking at 1 m/s² is a tilt of
 /// 0.1 rad to the observer, which diverged at every stop (14 resets in
 /// 1.5 km with a stop every 300 m at 40 km/h). Its lag leaves `τ j` of a
-/// jerk `j` (1 m/s³: 0.05 m/s²); a shorter one passes more of a coarse
-/// speed signal's steps (a step of `Δv` adds `Δv/τ` decaying over `τ`).
-pub const TRAIN_ACCEL_TAU_S: f64 = 0.05;
+/// jerk `j` on the forward axis, which the observer reads as the bogie's
+/// pitch (0.01 m/s² is 1 mrad, 2 mm of rail over the wheelbase): on that
+/// run the 100 m D1 peak error was 4.1 mm at τ = 50 ms, 1.7 at 20, 0.9 at
+/// 10, 0.5 at 5. A shorter one passes more of a coarse speed signal's steps
+/// (a step `Δv` adds `Δv/τ` for about `τ`): at 5 ms the board wants the
+/// speed to 0.001 km/h (0.03 m/s² of ripple; 0.01 km/h steps leave 0.3).
+pub const TRAIN_ACCEL_TAU_S: f64 = 0.005;
+
+/// The slowest speed whose rail estimate the track analysis takes, m/s (15
+/// km/h). D1's 3–25 m waves come at 0.04–0.33 Hz per m/s of speed (at
+/// 2 m/s 0.08–0.67 Hz), where a rail's acceleration is too faint for the
+/// accelerometer's noise and bias: on a tram stopping every 200 m (20 s)
+/// the 100 m D1 peak error was 2.7 / 1.8 / 1.0 mm at 20 / 40 / 70 km/h
+/// with every speed taken, 1.8 / 1.5 / 0.5 without those under 15 km/h.
+pub const TRACK_MIN_SPEED_M_S: f32 = 15.0 / 3.6;
 
 /// The most a train's speed is believed to change, m/s²: a light-rail
 /// vehicle's emergency braking with track brakes is about 2.5–3. A speed
@@ -385,6 +397,9 @@ pub struct Estimate {
     /// the rail estimate's level jumps here, so a filter of it starts again
     /// (the monitor's own track analysis does).
     pub fresh: bool,
+    /// The rail estimate went to the track analysis: measured, and at
+    /// [`TRACK_MIN_SPEED_M_S`] or faster.
+    pub tracked: bool,
 }
 
 /// Robustness counters (saturating).
@@ -930,8 +945,9 @@ impl<'d> Monitor<'d> {
             innovation: update,
             settled,
             fresh: core::mem::take(&mut self.fresh),
+            tracked: update.is_some() && speed >= TRACK_MIN_SPEED_M_S,
         };
-        if update.is_some() {
+        if self.estimate.tracked {
             // Measured rails only: a prediction through a blind stretch
             // extrapolates the rail's slope (a 1 s stuck sensor at 70 km/h on
             // FRA 5 gave 37 mm D1 r.m.s. against a true 3.7 mm, and alerts for
@@ -1062,7 +1078,8 @@ mod tests {
     /// The train's acceleration from its speed: a 1 m/s² ramp at 1 kHz is
     /// followed to 1 % after 5 τ; time that does not advance changes
     /// nothing; a jump is bounded; a gap over the hold starts again from 0;
-    /// a speed signal in 0.01 km/h steps stays within 0.06 m/s² of it.
+    /// a speed signal in 0.001 km/h steps stays within 0.04 m/s² of it
+    /// (0.034 here in f32; 0.027 by the same filter in f64 numpy).
     #[test]
     fn the_trains_acceleration_follows_its_speed() {
         let mut a = TrainAcceleration::default();
@@ -1085,14 +1102,14 @@ mod tests {
         // A speed unknown for longer than the hold starts again from 0.
         assert_eq!(a.update(SPEED_HOLD_S as f32 + 0.1, None), jumped);
         assert_eq!(a.update(1e-3, Some(6.0)), 0.0);
-        let step = 0.01 / 3.6;
+        let step = 0.001 / 3.6;
         let mut q = TrainAcceleration::default();
         for k in 0..2000 {
             let t = k as f32 * 1e-3;
             let v = (5.0 + 0.5 * t) / step;
             let got = q.update(1e-3, Some(v.floor() * step));
             if t > 0.5 {
-                assert!((got - 0.5).abs() < 0.06, "{got} at {t} s");
+                assert!((got - 0.5).abs() < 0.04, "{got} at {t} s");
             }
         }
     }

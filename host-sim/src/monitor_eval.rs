@@ -181,12 +181,12 @@ fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f
     let mut peaks = Vec::new();
     let mut e_buf = Vec::new();
     let mut t_buf = Vec::new();
-    // As the monitor's own analysis: measured steps only, and a new stretch
+    // As the monitor's own analysis: tracked steps only (measured, fast enough), and a new stretch
     // at each restart, so both analyses bridge or re-prime where it does.
     let mut broken = false;
     for p in points {
         broken |= p.fresh;
-        if !p.measured {
+        if !p.tracked {
             continue;
         }
         if core::mem::take(&mut broken) {

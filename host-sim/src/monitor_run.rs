@@ -176,9 +176,10 @@ pub struct Point {
     pub rail_est_m: f32,
     pub rail_true_m: f64,
     pub settled: bool,
-    /// The step had a measurement (not a prediction through a blind stretch);
-    /// the monitor's track analysis takes only these.
-    pub measured: bool,
+    /// The step's rail went to the monitor's track analysis: measured (not
+    /// a prediction through a blind stretch) and fast enough
+    /// (`Estimate::tracked`).
+    pub tracked: bool,
     /// The first estimate after the observers restarted (the rail level
     /// jumps): the monitor's track analysis starts a new stretch here.
     pub fresh: bool,
@@ -546,7 +547,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
                     rail_est_m: e.rail_m,
                     rail_true_m: rail.height_m(start_m + e.distance_m),
                     settled: e.settled,
-                    measured: e.innovation.is_some(),
+                    tracked: e.tracked,
                     fresh: e.fresh,
                 });
             }

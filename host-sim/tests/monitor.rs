@@ -210,9 +210,10 @@ fn a_broken_spring_2_at_20_km_h_is_named_through_the_pooled_leak() {
 /// off through the speed's derivative. Before that the observer diverged at
 /// every brake application and every start (14 resets in 1.5 km, nothing
 /// scored). Measured on 900 m: the start-up reset and one per stop only,
-/// no suspension event (455 m scored, no hypothesis over healthy; 8.5
-/// nats at most on 1.5 km), a broken damper 1 on the same run named at
-/// 216 m.
+/// no suspension event (455 m scored, no hypothesis over healthy), D1
+/// correlation 0.996, r.m.s. error 9 %, 100 m peak error 0.47 mm (issue 5's
+/// constant-speed targets: 0.9, 25 %, 1 mm), a broken damper 1 on the same
+/// run named at 216 m.
 #[test]
 fn a_tram_that_stops_every_300_m_runs_through_its_stops() {
     use railmon_core::event::{EventKind, ResetReason};
@@ -249,6 +250,13 @@ fn a_tram_that_stops_every_300_m_runs_through_its_stops() {
         s.suspension_scored_m
     );
     assert!(largest < 50.0, "{:?}", s.suspension_peaks);
+    let d1 = &s.track_d1;
+    assert!(
+        d1.correlation >= 0.9
+            && d1.rms_error_ratio <= 0.25
+            && d1.section_peak_error_max_m.is_some_and(|p| p <= 1e-3),
+        "{d1:?}"
+    );
     let faulted = [&stops[..], &["--fault", "primary.damper.1=0"]].concat();
     let out = monitor(&args_on(track, &faulted), false).unwrap();
     let f = out.summary.suspension_fault.as_ref().unwrap();
