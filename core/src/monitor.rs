@@ -127,17 +127,25 @@ pub const TRACK_MIN_SPEED_M_S: f32 = 15.0 / 3.6;
 /// axle) is taken at this.
 pub const TRAIN_ACCEL_MAX_M_S2: f32 = 3.0;
 
-/// The train's longitudinal acceleration from its speed, m/s²: the speed's
-/// derivative (bounded by [`TRAIN_ACCEL_MAX_M_S2`]) low-passed over
-/// [`TRAIN_ACCEL_TAU_S`]; 0 until two speeds less than [`SPEED_HOLD_S`]
-/// apart are known. (f32 throughout, on the sample steps the monitor
-/// already takes: a board runs it every sample, and f64 is software on its
-/// FPU.)
+/// The train's longitudinal acceleration from its speed, m/s²: the change
+/// of the speed over the time since it last changed (bounded by
+/// [`TRAIN_ACCEL_MAX_M_S2`]), low-passed over [`TRAIN_ACCEL_TAU_S`]. A
+/// board's speed may come as a message held between updates (the
+/// firmware's serial speed: 10 Hz), so the derivative is taken between the
+/// speed's changes, not between samples, and held until the next change
+/// is overdue (half as long again as the last interval): then the speed is
+/// steady and the acceleration 0. Also 0 until two speeds less than
+/// [`SPEED_HOLD_S`] apart are known. (f32 throughout, on the
+/// sample steps the monitor already takes: a board runs it every sample,
+/// and f64 is software on its FPU.)
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct TrainAcceleration {
+    /// The speed at its last change.
     last_speed: Option<f32>,
-    /// Time since `last_speed`, s.
+    /// Time since `last_speed` changed, s.
     since_s: f32,
+    /// The time between its last two changes, s.
+    interval_s: f32,
     value: f32,
 }
 
@@ -148,29 +156,44 @@ impl TrainAcceleration {
         if dt.is_finite() && dt > 0.0 {
             self.since_s += dt;
         }
-        let Some(v) = speed else {
+        let dt = self.since_s;
+        let changed = match (speed, self.last_speed) {
+            (Some(v), Some(v0)) => v != v0,
+            (Some(_), None) => true,
+            (None, _) => false,
+        };
+        if !changed {
+            if dt > 1.5 * self.interval_s || dt > SPEED_HOLD_S as f32 {
+                self.value = 0.0;
+            }
+            return self.value;
+        }
+        let (Some(v), Some(v0)) = (speed, self.last_speed) else {
+            // The first speed known.
+            self.last_speed = speed;
+            self.since_s = 0.0;
             return self.value;
         };
-        let dt = self.since_s;
-        match self.last_speed {
-            Some(v0) if dt > 0.0 && dt <= SPEED_HOLD_S as f32 => {
-                let bound = TRAIN_ACCEL_MAX_M_S2 * dt;
-                let dv = (v - v0).clamp(-bound, bound);
-                let tau = TRAIN_ACCEL_TAU_S as f32;
-                self.value = if dt < tau {
-                    // a += (dt/τ)(Δv/dt − a)
-                    self.value + (dv - dt * self.value) * (1.0 / tau)
-                } else {
-                    dv / dt
-                };
-            }
-            Some(_) if dt <= 0.0 => return self.value,
-            _ => self.value = 0.0,
+        if dt > 0.0 && dt <= SPEED_HOLD_S as f32 {
+            let bound = TRAIN_ACCEL_MAX_M_S2 * dt;
+            let dv = (v - v0).clamp(-bound, bound);
+            let tau = TRAIN_ACCEL_TAU_S as f32;
+            self.value = if dt < tau {
+                // a += (dt/τ)(Δv/dt − a)
+                self.value + (dv - dt * self.value) * (1.0 / tau)
+            } else {
+                dv / dt
+            };
+        } else if dt > 0.0 {
+            self.value = 0.0;
+        } else {
+            return self.value;
         }
         if !self.value.is_finite() {
             self.value = 0.0;
         }
         self.last_speed = Some(v);
+        self.interval_s = dt;
         self.since_s = 0.0;
         self.value
     }
@@ -861,9 +884,11 @@ impl<'d> Monitor<'d> {
         let c = &self.design.config;
         // NaN (unknown) speed stops the observers too.
         if speed.is_nan() || speed < c.min_speed_m_s {
-            // (The tilt's pooled leak ages at a stop too.)
+            // (The tilt's pooled leak ages at a stop too, and the track
+            // analysis' distance follows the train.)
             self.suspension
                 .elapse((1.0 / self.design.observer_rate_hz) as f32);
+            self.track.advance(t, speed);
             if self.running {
                 self.running = false;
                 self.reset(t, ResetReason::SpeedRange);
@@ -955,6 +980,9 @@ impl<'d> Monitor<'d> {
             // stretches and re-primes its band-pass after long ones
             // (`TrackConfig::max_gap_s`).
             self.track_step(t, s, speed, rail);
+        } else if update.is_some() {
+            // Too slow: the analysis' distance runs on without the rail.
+            self.track.advance(t, speed);
         }
         self.comfort_step(t, s, &floor, settled);
         // The vertical block mean and the tilt to the suspension comparison,
@@ -1077,7 +1105,8 @@ mod tests {
 
     /// The train's acceleration from its speed: a 1 m/s² ramp at 1 kHz is
     /// followed to 1 % after 5 τ; time that does not advance changes
-    /// nothing; a jump is bounded; a gap over the hold starts again from 0;
+    /// nothing; a jump is bounded; a steady or long unknown speed gives 0; a
+    /// speed held between 10 Hz messages is differentiated between them;
     /// a speed signal in 0.001 km/h steps stays within 0.04 m/s² of it
     /// (0.034 here in f32; 0.027 by the same filter in f64 numpy).
     #[test]
@@ -1099,9 +1128,29 @@ mod tests {
         let jumped = a.update(1e-3, Some(99.0));
         let want = got + share * (TRAIN_ACCEL_MAX_M_S2 - got);
         assert!((jumped - want).abs() < 1e-4, "{jumped} against {want}");
-        // A speed unknown for longer than the hold starts again from 0.
-        assert_eq!(a.update(SPEED_HOLD_S as f32 + 0.1, None), jumped);
+        // A speed unknown, or unchanged, past 1.5 times its last interval
+        // (2 ms here) is a train at constant speed; one known again after
+        // the hold starts again from 0.
+        assert_eq!(a.update(2e-3, None), jumped);
+        assert_eq!(a.update(2e-3, None), 0.0);
+        assert_eq!(a.update(SPEED_HOLD_S as f32, None), 0.0);
         assert_eq!(a.update(1e-3, Some(6.0)), 0.0);
+        // The firmware's speed: a 10 Hz message held for every 1 kHz sample,
+        // braking at 1 m/s² to rest and standing: -1 from the first change
+        // on (each change over the 0.1 s since the last), 0 once standing.
+        let mut held = TrainAcceleration::default();
+        for k in 0..4000 {
+            let t = k as f32 * 1e-3;
+            let message = (t / 0.1).floor() * 0.1;
+            let v = (2.0 - message).max(0.0);
+            let got = held.update(1e-3, Some(v));
+            if (0.1..2.0).contains(&t) {
+                assert!((got + 1.0).abs() < 1e-3, "{got} at {t} s");
+            }
+            if t > 2.0 + 0.15 + 0.01 {
+                assert_eq!(got, 0.0, "at {t} s");
+            }
+        }
         let step = 0.001 / 3.6;
         let mut q = TrainAcceleration::default();
         for k in 0..2000 {

@@ -642,6 +642,33 @@ impl TrackQuality {
         self.break_pending = true;
     }
 
+    /// The vehicle ran on at `speed_m_s` to `time_s` without a value for
+    /// the rail (too slow to estimate it, or standing): the distance
+    /// advances by the trapezoid as in [`Self::push`], the grid marks it
+    /// crosses are skipped as in a gap, and the next value starts a new
+    /// stretch. Without it the next value's step would take the last speed
+    /// over the whole hole: 37 m a stop for a tram waiting 10 s. Ignored
+    /// before the first value and when not finite.
+    pub fn advance(&mut self, time_s: f64, speed_m_s: f32) {
+        let Some((t0, v0, s0, x0)) = self.prev else {
+            return;
+        };
+        let dt = time_s - t0;
+        if !(speed_m_s.is_finite() && speed_m_s <= MAX_SPEED_M_S && dt > 0.0) {
+            return;
+        }
+        let v = speed_m_s.max(0.0);
+        let s1 = s0 + 0.5 * (f64::from(v0) + f64::from(v)) * dt;
+        self.prev = Some((time_s, v, s1, x0));
+        let last = libm::floor(s1 / self.config.step_m) as u64;
+        if last >= self.next_mark {
+            let marks = (last - self.next_mark).saturating_add(1);
+            self.counters.gap_samples = self.counters.gap_samples.saturating_add(sat32(marks));
+            self.next_mark = last.saturating_add(1);
+        }
+        self.break_pending = true;
+    }
+
     /// Feeds one time sample; events go to the queue.
     pub fn push(&mut self, time_s: f64, speed_m_s: f32, irregularity_m: f32) -> TrackOutput {
         self.push_with(time_s, speed_m_s, irregularity_m, |_| {})

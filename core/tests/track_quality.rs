@@ -268,6 +268,49 @@ fn standstill_produces_nothing_and_resumes() {
     assert!(n > before);
 }
 
+/// A tram too slow for the rail estimate, and standing, for 30 s between
+/// two stretches at 4 m/s: `advance` keeps the distance to the train's
+/// (the trapezoid over its own speeds: 10 m of creeping, 0 standing), and
+/// the next stretch starts afresh on the grid there. Fed nothing in the
+/// hole, the next value's step would take 4 m/s over all of it (120 m).
+#[test]
+fn a_stretch_without_values_advances_the_distance() {
+    let mut t = tq();
+    let mut time = 0.0;
+    for _ in 0..=100 {
+        t.push(time, 4.0, 0.001);
+        time += 0.1;
+    }
+    let before = t.distance_m();
+    assert!((before - 40.0).abs() < 1e-9, "{before}");
+    // 10 s creeping at 1 m/s, 20 s standing.
+    for k in 0..300 {
+        t.advance(time, if k < 100 { 1.0 } else { 0.0 });
+        time += 0.1;
+    }
+    let gaps = t.counters().gap_samples;
+    assert!(gaps > 0, "the marks crossed without a value are skipped");
+    let mut first = None;
+    t.push_with(time, 4.0, 0.001, |d| first = first.or(Some(d.grid_m)));
+    for _ in 0..20 {
+        time += 0.1;
+        t.push_with(time, 4.0, 0.001, |d| first = first.or(Some(d.grid_m)));
+    }
+    let after = t.distance_m();
+    // 40 m; 4 → 1 m/s, 99 steps at 1, 1 → 0 (0.25 + 9.9 + 0.05); 0 → 4
+    // m/s (0.2); 20 steps at 4 (8).
+    let want = 40.0 + 0.25 + 9.9 + 0.05 + 0.2 + 8.0;
+    assert!((after - want).abs() < 1e-9, "{after} m against {want}");
+    // The first value after the hole starts the stretch (50.4 m); the
+    // next crosses the marks from 50.5 on.
+    let first = first.expect("the next stretch emits");
+    assert!(
+        (first - 50.5).abs() < 1e-9,
+        "first mark after the hole at {first} m"
+    );
+    assert_eq!(t.counters().rejected, 0);
+}
+
 #[test]
 fn section_boundaries_are_exact_multiples() {
     let mut t = tq();

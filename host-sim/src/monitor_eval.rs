@@ -187,6 +187,10 @@ fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f
     for p in points {
         broken |= p.fresh;
         if !p.tracked {
+            if p.measured {
+                est.advance(p.time_s, p.speed_m_s);
+                tru.advance(p.time_s, p.speed_m_s);
+            }
             continue;
         }
         if core::mem::take(&mut broken) {

@@ -176,9 +176,11 @@ pub struct Point {
     pub rail_est_m: f32,
     pub rail_true_m: f64,
     pub settled: bool,
-    /// The step's rail went to the monitor's track analysis: measured (not
-    /// a prediction through a blind stretch) and fast enough
-    /// (`Estimate::tracked`).
+    /// The step had a measurement (not a prediction through a blind stretch).
+    pub measured: bool,
+    /// The step's rail went to the monitor's track analysis: measured and
+    /// fast enough (`Estimate::tracked`); a measured one too slow only
+    /// advances its distance.
     pub tracked: bool,
     /// The first estimate after the observers restarted (the rail level
     /// jumps): the monitor's track analysis starts a new stretch here.
@@ -288,13 +290,22 @@ impl Drive {
         }
     }
 
+    /// The distance from cruising to rest (or back), m: full acceleration
+    /// and the jerk's ramps.
+    fn braking_m(&self, accel_m_s2: f64) -> f64 {
+        let v = self.cruise_m_s;
+        v * v / (2.0 * accel_m_s2) + v * accel_m_s2 / (2.0 * JERK_M_S3)
+    }
+
     /// The longest a run of `distance_m` can take, s.
     fn duration_bound_s(&self, distance_m: f64) -> f64 {
         let cruise = distance_m / self.cruise_m_s;
         match self.stops {
             None => cruise,
             Some(s) => {
-                let count = (distance_m / s.every_m).floor();
+                // (A stop just past the end is braked for within the run.)
+                let reach = distance_m + self.braking_m(s.accel_m_s2);
+                let count = (reach / s.every_m).floor();
                 let jerk = s.accel_m_s2 / JERK_M_S3;
                 cruise + count * (s.dwell_s + self.cruise_m_s / s.accel_m_s2 + 2.0 * jerk) + 1.0
             }
@@ -428,6 +439,22 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     let rail = TrackRail::interpolated(s.track, s.rail);
     let start_m = rail.extent_m().0;
     let mut drive = Drive::new(s.speed_m_s, s.stops);
+    if let Some(stops) = s.stops {
+        // Stops closer than starting plus braking never reach the cruise.
+        let need = 2.0 * drive.braking_m(stops.accel_m_s2);
+        if stops.every_m < need {
+            return Err(InputError::option(
+                "--stops",
+                format!(
+                    "{} m between stops is too short to reach {:.0} km/h and brake again at {} m/s² ({need:.0} m)",
+                    stops.every_m,
+                    s.speed_m_s * 3.6,
+                    stops.accel_m_s2
+                ),
+            )
+            .into());
+        }
+    }
     let steps = (drive.duration_bound_s(s.distance_m) / period).ceil() as usize;
     if steps == 0 || steps > 200_000_000 {
         return Err(InputError::option("--distance", "the run must be 1 to 2e8 samples").into());
@@ -547,6 +574,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
                     rail_est_m: e.rail_m,
                     rail_true_m: rail.height_m(start_m + e.distance_m),
                     settled: e.settled,
+                    measured: e.innovation.is_some(),
                     tracked: e.tracked,
                     fresh: e.fresh,
                 });
@@ -576,6 +604,12 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         if k % progress_every == 0 {
             on_progress(k as f64 / steps as f64);
         }
+    }
+    if s.stops.is_some() && drive.run_m <= s.distance_m {
+        return Err(Failure::Other(format!(
+            "the run with stops ended at {:.1} m of {:.1} m: its time bound was short",
+            drive.run_m, s.distance_m
+        )));
     }
     Ok(RunOutput {
         points,
