@@ -349,26 +349,6 @@ impl SpectralDesign {
         self.response(h, speed)
     }
 
-    /// Every hypothesis's log-likelihood of one averaged periodogram matrix
-    /// at `speed` (m/s), summed over every band ([`profile_log_likelihood`],
-    /// the tilt in the first `forward_bands`, at most the design's): what
-    /// the comparison adds for one periodogram before its band-shape test,
-    /// for a study to put expected periodograms through (`railmon
-    /// separability`).
-    #[cfg(feature = "study")]
-    pub fn log_likelihoods(
-        &self,
-        periodogram: &[Spectrum; BINS],
-        speed: f32,
-        forward_bands: usize,
-    ) -> [f32; HYPOTHESES] {
-        let forward = forward_bands.min(self.forward_bands);
-        core::array::from_fn(|h| {
-            let response = self.response(h, speed);
-            profile_log_likelihood(periodogram, &response, self.noise_psd, forward)
-        })
-    }
-
     /// The prior's spectral shape at wavenumber `omega` (rad/m), up to a
     /// constant (the observer's German/ORE form with its short-wave roll-off;
     /// in time the density is this over `v`, a constant at one speed).

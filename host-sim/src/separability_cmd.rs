@@ -232,13 +232,14 @@ fn carbody_response(
 
 /// Each hypothesis's response per unit rail level (`[speed][hypothesis]`)
 /// of the vehicle `params` (the first `hypotheses` of
-/// [`railmon_core::suspension`]'s), with the board's `second` channel.
+/// [`railmon_core::suspension`]'s), with the board's `second` channel, at
+/// the periodogram's bins `bin_hz` apart.
 fn responses(
     params: &VehicleParams,
     second: Second,
     hypotheses: usize,
     speeds_m_s: &[f64],
-    kernel: &[f64],
+    (bin_hz, kernel): (f64, &[f64]),
 ) -> Result<Vec<Vec<[Spectrum; BINS]>>, Failure> {
     match second {
         Second::Tilt => {
@@ -258,7 +259,6 @@ fn responses(
                 .require(Param::BogieHalfWheelbase)
                 .map_err(|e| Failure::Other(e.to_string()))?;
             let board_x = config.mount_x_m.unwrap_or(half_wheelbase);
-            let bin_hz = f64::from(design(*params)?.bin_hz);
             let healthy = model::vertical6(params).map_err(|e| Failure::Other(e.to_string()))?;
             speeds_m_s
                 .iter()
@@ -341,7 +341,8 @@ pub fn rows(
     };
     let speeds: Vec<f64> = speeds_kmh.iter().map(|k| k / 3.6).collect();
     let kernel = fine_hann_kernel();
-    let hypotheses = responses(params, second, HYPOTHESES, &speeds, &kernel)?;
+    let bins = (f64::from(nominal.bin_hz), kernel.as_slice());
+    let hypotheses = responses(params, second, HYPOTHESES, &speeds, bins)?;
     let varied = model_params(params)?;
     // (A box of no width has one corner.)
     let count = if tolerance_pct > 0.0 {
@@ -357,7 +358,7 @@ pub fn rows(
                 let sign = if corner >> i & 1 == 1 { 1.0 } else { -1.0 };
                 p = p.scaled(param, 1.0 + sign * tolerance_pct / 100.0);
             }
-            responses(&p, second, 1, &speeds, &kernel)
+            responses(&p, second, 1, &speeds, bins)
         })
         .collect::<Result<Vec<_>, _>>()?;
     let prior = MonitorConfig::new(*params, ADXL355_DEFAULT_ODR_HZ).observer;
