@@ -79,6 +79,7 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
+    railmon_sim::io::output_set::install_interrupt_handler();
     let result = match &cli.command {
         Some(Command::Modes(args)) => cli::modes::run_modes(args),
         Some(Command::Preset { name }) => cli::modes::run_preset(name),

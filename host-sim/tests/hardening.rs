@@ -359,3 +359,125 @@ fn a_sensor_fault_after_the_ride_is_refused() {
         "starts after the ride",
     );
 }
+
+/// The files in `dir`, sorted (hidden ones included).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// Output sets are all-or-nothing: a run that fails at its last file
+/// (a directory in the way of summary.json) leaves every earlier result as
+/// it was and no staging directory; the next good run replaces them.
+#[test]
+fn a_failed_output_set_leaves_the_previous_results_untouched() {
+    let dir = tempfile::tempdir().unwrap();
+    let track = dir.path().join("t.csv");
+    std::fs::write(&track, "distance_m,vertical_m\n0,0\n50,0.001\n100,0\n").unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir_all(out.join("summary.json")).unwrap();
+    std::fs::write(out.join("timeseries.csv"), "old").unwrap();
+    let args = |out: &Path| {
+        [
+            "simulate",
+            "--track",
+            track.to_str().unwrap(),
+            "--speed",
+            "40",
+            "--model",
+            "two-axle5",
+            "--out",
+            out.to_str().unwrap(),
+        ]
+        .map(str::to_owned)
+    };
+    let o = Command::new(env!("CARGO_BIN_EXE_railmon"))
+        .args(args(&out))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("summary.json") && err.contains("nothing was written"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("timeseries.csv")).unwrap(),
+        "old"
+    );
+    assert_eq!(listing(dir.path()), ["out", "t.csv"], "no staging left");
+
+    std::fs::remove_dir(out.join("summary.json")).unwrap();
+    succeeded(
+        &Command::new(env!("CARGO_BIN_EXE_railmon"))
+            .args(args(&out))
+            .output()
+            .unwrap(),
+    );
+    assert_ne!(
+        std::fs::read_to_string(out.join("timeseries.csv")).unwrap(),
+        "old"
+    );
+    assert!(out.join("summary.json").is_file());
+}
+
+/// An output directory that is a file is refused before the run, exit 2.
+#[test]
+fn an_output_directory_that_is_a_file_is_refused_up_front() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::write(&out, "mine").unwrap();
+    refused(
+        &railmon(&["simulate", "--speed", "40", "--out", out.to_str().unwrap()]),
+        "--out: '",
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "mine");
+}
+
+/// Ctrl-C leaves no partial output: a long run interrupted while its
+/// output is staged exits 130 and leaves neither the target nor the staging
+/// directory.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_run_leaves_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    // Hours of simulated running: far longer than the test waits.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_railmon"))
+        .args(["simulate", "--speed", "40", "--duration", "20000"])
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait for the staging directory: the run is then under way.
+    let started = std::time::Instant::now();
+    while listing(dir.path()).is_empty() {
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "no staging directory appeared"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let code = child.wait().unwrap().code();
+    let mut err = String::new();
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(listing(dir.path()).is_empty(), "{:?}", listing(dir.path()));
+}

@@ -2,8 +2,9 @@
 
 use crate::error::Failure;
 use crate::evaluation::ride::{monitor, RideSpec};
-use crate::evaluation::ride_files::report;
+use crate::evaluation::ride_files::{print_report, write_outputs};
 use crate::io::output::write_json;
+use crate::io::output_set::OutputSet;
 use crate::simulation::{simulate, summary_table, SimulationSpec};
 use crate::track::TrackSource;
 use crate::vehicle::{modes, VehicleChoice};
@@ -29,6 +30,8 @@ pub fn run(out: &Path) -> Result<(), Failure> {
     let modes_report = modes::report(&car, kind)?;
     println!("railmon: the AALRT study (preset aalrt, model half12)\n");
     print!("{}", modes::table(&modes_report));
+    // Everything appears in `out` at the end, whole, or not at all.
+    let set = OutputSet::begin(out, "the output directory", &[])?;
     let spec = SimulationSpec {
         track: TrackSource::default(),
         speed: Some(SPEED_KMH),
@@ -39,11 +42,11 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         dt: None,
         fault: Vec::new(),
         hertz: false,
-        out: Some(out.to_owned()),
+        out: Some(set.path().to_owned()),
         export_model: None,
     };
     let sim = simulate(&spec)?;
-    write_json(&out.join("modes.json"), &modes_report)?;
+    write_json(&set.path().join("modes.json"), &modes_report)?;
     println!();
     print!("{}", summary_table(&sim.summary));
     println!(
@@ -69,7 +72,9 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         rail: Default::default(),
     };
     let result = monitor(&ride, std::io::IsTerminal::is_terminal(&std::io::stderr()))?;
-    report(&result, Some(&out.join("monitor")), false)
+    write_outputs(&set.path().join("monitor"), &result)?;
+    set.commit()?;
+    print_report(&result, Some(&out.join("monitor")), false)
 }
 
 /// The default output directory, relative to the working directory.

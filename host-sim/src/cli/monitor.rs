@@ -4,7 +4,8 @@
 use crate::cli::args::TrackArgs;
 use crate::error::Failure;
 use crate::evaluation::ride::{monitor, RideSpec};
-use crate::evaluation::ride_files::report;
+use crate::evaluation::ride_files::{print_report, write_outputs};
+use crate::io::output_set::{given, OutputSet};
 use crate::plant::faults::FAULT_NAMES;
 use crate::plant::RailInterpolation;
 use clap::Args;
@@ -88,9 +89,19 @@ impl MonitorArgs {
 
 /// Runs `railmon monitor`.
 pub fn run_cmd(args: &MonitorArgs) -> Result<(), Failure> {
+    let inputs = given(&[&args.track.track, &args.vehicle]);
+    let set = args
+        .out
+        .as_deref()
+        .map(|d| OutputSet::begin(d, "--out", &inputs))
+        .transpose()?;
     let out = monitor(
         &args.spec(),
         !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr()),
     )?;
-    report(&out, args.out.as_deref(), args.json)
+    if let Some(set) = set {
+        write_outputs(set.path(), &out)?;
+        set.commit()?;
+    }
+    print_report(&out, args.out.as_deref(), args.json)
 }

@@ -2,6 +2,7 @@
 
 use crate::cli::args::{TrackArgs, VehicleArgs};
 use crate::error::Failure;
+use crate::io::output_set::{given, OutputSet};
 use crate::plant::faults::FAULT_NAMES;
 use crate::simulation::{simulate, summary_table, SimulationSpec};
 use clap::Args;
@@ -70,7 +71,26 @@ impl SimulateArgs {
 
 /// Runs `railmon simulate`.
 pub fn run(args: &SimulateArgs) -> Result<(), Failure> {
-    let out = simulate(&args.spec())?;
+    let inputs = given(&[
+        &args.track.track,
+        &args.vehicle.vehicle,
+        &args.speed_profile,
+    ]);
+    // Both directories appear at the end, whole, or not at all.
+    let stage = |dir: &Option<PathBuf>, option| {
+        dir.as_deref()
+            .map(|d| OutputSet::begin(d, option, &inputs))
+            .transpose()
+    };
+    let out_set = stage(&args.out, "--out")?;
+    let model_set = stage(&args.export_model, "--export-model")?;
+    let mut spec = args.spec();
+    spec.out = out_set.as_ref().map(|s| s.path().to_owned());
+    spec.export_model = model_set.as_ref().map(|s| s.path().to_owned());
+    let out = simulate(&spec)?;
+    for set in [out_set, model_set].into_iter().flatten() {
+        set.commit()?;
+    }
     let wrote = args.out.as_ref().map(|dir| {
         format!(
             "\nWrote {}/timeseries.csv, summary.json, response.png, spectrum.png",

@@ -3,7 +3,8 @@
 
 use crate::cli::args::{TrackArgs, VehicleArgs};
 use crate::error::{Failure, InputError};
-use crate::io::output::{create_dir, write_file};
+use crate::io::output::write_file;
+use crate::io::output_set::{given, OutputSet};
 use crate::plot::{write_png, Chart};
 use crate::simulation::{simulate_with, SimulationSpec};
 use clap::Args;
@@ -171,6 +172,8 @@ pub fn run(args: &SweepArgs) -> Result<(), Failure> {
         .collect();
     // Check the setup once, serially, so a bad option is one clear error.
     run_point(args, &axis, grid[0])?;
+    let inputs = given(&[&args.sim.track.track, &args.sim.vehicle.vehicle]);
+    let set = OutputSet::begin(&args.out, "--out", &inputs)?;
 
     let bar = ProgressBar::new(grid.len() as u64);
     bar.set_style(
@@ -187,13 +190,12 @@ pub fn run(args: &SweepArgs) -> Result<(), Failure> {
         .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
 
-    create_dir(&args.out)?;
     let value_name = match &axis {
         Axis::None => "none".to_owned(),
         Axis::Param(p, _) => p.key().to_owned(),
         Axis::Fault(n, _) => format!("{n} scale"),
     };
-    write_file(&args.out.join("sweep.csv"), |w| {
+    write_file(&set.path().join("sweep.csv"), |w| {
         writeln!(
             w,
             "# railmon sweep: carbody floor vertical acceleration over speed; varied: {value_name}"
@@ -247,8 +249,9 @@ pub fn run(args: &SweepArgs) -> Result<(), Failure> {
     for (label, (x, y)) in labels.iter().zip(&series) {
         chart = chart.with_series(label, x, y);
     }
-    write_png(&args.out.join("sweep.png"), &[chart], 1000, 600)
+    write_png(&set.path().join("sweep.png"), &[chart], 1000, 600)
         .map_err(|e| Failure::Other(e.to_string()))?;
+    set.commit()?;
     println!(
         "{:>10} {:>14} {:>14} {:>14} {:>14}",
         "speed km/h", "value", "front m/s²", "centre m/s²", "rear m/s²"

@@ -319,12 +319,9 @@ pub fn summary_table(s: &MonitorSummary) -> String {
     o
 }
 
-/// Writes the ride's files into `dir`, if given, and prints its summary:
-/// summary.json on stdout, or the table and the files written.
-pub fn report(out: &MonitorOutput, dir: Option<&Path>, json: bool) -> Result<(), Failure> {
-    if let Some(dir) = dir {
-        write_outputs(dir, out)?;
-    }
+/// Prints the ride's summary: summary.json on stdout, or the table and the
+/// files written into `dir` (by [`write_outputs`]), if any.
+pub fn print_report(out: &MonitorOutput, dir: Option<&Path>, json: bool) -> Result<(), Failure> {
     let wrote = dir.map(|dir| {
         format!(
             "Wrote {}/estimated_profile.csv, segments.csv, track_d1.csv, events.jsonl, comfort.csv, summary.json, monitor.png",

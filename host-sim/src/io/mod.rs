@@ -2,3 +2,4 @@
 
 pub mod numeric_csv;
 pub mod output;
+pub mod output_set;

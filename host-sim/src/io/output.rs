@@ -14,6 +14,7 @@ pub fn write_file(
 ) -> Result<(), Failure> {
     let fail = |e: io::Error| Failure::Other(format!("{}: cannot write: {e}", path.display()));
     let mut tmp = temp_beside(path, ".tmp").map_err(fail)?;
+    let _registered = super::output_set::staged(tmp.path()); // removed on Ctrl-C
     {
         let mut out = BufWriter::new(tmp.as_file_mut());
         write(&mut out).map_err(fail)?;

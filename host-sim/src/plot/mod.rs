@@ -163,6 +163,7 @@ pub fn write_png(
     };
     // The image encoder picks the format from the extension: keep ".png".
     let tmp = crate::io::output::temp_beside(path, ".png").map_err(io_err)?;
+    let _registered = crate::io::output_set::staged(tmp.path()); // removed on Ctrl-C
     {
         let mut backend = BitMapBackend::new(tmp.path(), (width_px, height_px));
         backend
