@@ -4,13 +4,15 @@
 //! [`evaluation`] (the monitor on a simulated ride, scored against the
 //! truth; separability), [`plant`] (the simulated car), [`sensor`] (the
 //! accelerometer model), [`track`], [`vehicle`], [`comfort`], [`plot`],
-//! [`signal`] (spectral estimation) and [`io`] (CSV input, output files).
+//! [`signal`] (spectral estimation) and [`io`] (CSV input, output files);
+//! [`limits`] says what physical input and how much work is accepted.
 
 pub mod cli;
 pub mod comfort;
 pub mod error;
 pub mod evaluation;
 pub mod io;
+pub mod limits;
 pub mod plant;
 pub mod plot;
 pub mod sensor;

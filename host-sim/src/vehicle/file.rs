@@ -116,6 +116,9 @@ impl VehicleFile {
                                 format!("expected a number, found {}", value.type_name()),
                             )
                         })?;
+                        let v = crate::limits::vehicle(param)
+                            .check(v)
+                            .map_err(|why| err(span.clone(), Some(&full), why))?;
                         params.set(param, Some(v));
                         if let Some(s) = span {
                             spans.insert(param, s);
@@ -212,7 +215,7 @@ mod tests {
 
     #[test]
     fn unknown_key_names_line_and_key() {
-        let e = parse("[carbody]\nmass_kg = 1.0\nmas_kg = 2.0\n").unwrap_err();
+        let e = parse("[carbody]\nmass_kg = 17500.0\nmas_kg = 2.0\n").unwrap_err();
         let s = e.to_string();
         assert!(
             s.starts_with("car.toml:3: carbody.mas_kg: unknown key"),
@@ -241,10 +244,35 @@ mod tests {
     }
 
     #[test]
+    fn a_value_outside_its_range_is_refused_at_its_line() {
+        for (value, shown) in [("-5.0", "-5"), ("1e300", "1e300"), ("nan", "NaN")] {
+            let text = format!("[carbody]\npitch_inertia_kgm2 = 320000.0\nmass_kg = {value}\n");
+            let e = parse(&text).unwrap_err().to_string();
+            assert_eq!(
+                e,
+                format!(
+                    "car.toml:3: carbody.mass_kg: {shown} kg is outside the accepted 1000 to 100000 kg"
+                )
+            );
+        }
+    }
+
+    #[test]
     fn parameter_errors_point_at_their_line() {
-        let f = parse("[carbody]\npitch_inertia_kgm2 = 1.0\nmass_kg = -5.0\n").unwrap();
-        let err = f.params.require(Param::CarbodyMass).unwrap_err();
+        let f = parse("[carbody]\npitch_inertia_kgm2 = 320000.0\nmass_kg = 17500.0\n").unwrap();
+        let err = f.params.require(Param::BogieMass).unwrap_err();
         let s = f.locate(&err).to_string();
-        assert_eq!(s, "car.toml:3: carbody.mass_kg: must be positive, got -5");
+        assert_eq!(
+            s,
+            "car.toml: bogie.mass_kg: missing, and the model needs it"
+        );
+        let err = railmon_core::vehicle::params::ParamError {
+            param: Param::CarbodyMass,
+            problem: railmon_core::vehicle::params::Problem::NotFinite,
+        };
+        assert_eq!(
+            f.locate(&err).to_string(),
+            "car.toml:3: carbody.mass_kg: must be a finite number"
+        );
     }
 }
