@@ -152,10 +152,12 @@ fn bad_vehicle_files_are_rejected_with_one_clear_line() {
     let negative = good.replace("mass_kg = 4200.0", "mass_kg = -4200.0");
     assert_rejected(
         Some(&negative),
-        &["bogie.mass_kg", "must be positive", "-4200"],
+        &["bogie.mass_kg", "is outside the accepted 100 to 20000 kg", "-4200"],
     );
     // Geometry that does not fit: wheelbase longer than the bogie spacing.
-    let long = good.replace("half_wheelbase_m = 0.95", "half_wheelbase_m = 7.0");
+    let long = good
+        .replace("half_wheelbase_m = 0.95", "half_wheelbase_m = 1.9")
+        .replace("half_bogie_spacing_m = 5.9", "half_bogie_spacing_m = 1.5");
     assert_rejected(
         Some(&long),
         &["bogie.half_wheelbase_m", "half bogie spacing"],

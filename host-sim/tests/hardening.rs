@@ -92,6 +92,84 @@ fn unbounded_work_is_refused_up_front() {
     succeeded(&ok);
 }
 
+/// Physical inputs outside what a tram and its track can be are refused,
+/// naming the option (they ran, or asked for 180 GB, or blamed another
+/// option).
+#[test]
+fn a_physical_value_outside_its_range_names_its_option() {
+    for (args, what) in [
+        (
+            &["simulate", "--speed", "40", "--distance", "5e6"][..],
+            "--distance: 5e6 m is outside the accepted 0.01 to 1e6 m",
+        ),
+        (
+            &["simulate", "--speed", "0.001", "--distance", "20"],
+            "--speed: speed 0.001 km/h is outside the accepted 1 to 150 km/h",
+        ),
+        (
+            &["simulate", "--speed", "40", "--duration", "1e300"],
+            "--duration: 1e300 s is outside",
+        ),
+        (
+            &["simulate", "--speed", "40", "--dt", "1e-12"],
+            "--dt: 1e-12 s is not a step railmon takes",
+        ),
+        (
+            &["monitor", "--speed", "400"],
+            "--speed: speed 400 km/h is outside",
+        ),
+        (
+            &[
+                "sweep",
+                "--speeds",
+                "20:40:2",
+                "--param",
+                "carbody.mass_kg=1e300:2e300:2",
+                "--out",
+                "x",
+            ],
+            "--param: carbody.mass_kg=1e300: 1e300 kg is outside",
+        ),
+    ] {
+        refused(&railmon(args), what);
+    }
+}
+
+/// Memory is reserved for what a run really needs, and a run that would
+/// need more than the stated limit is refused before it starts: a profile
+/// that dips to 0.1 km/h is sized by its real duration (it asked for
+/// 28.8 GB sized at its slowest speed), a long run with its time series
+/// kept is refused naming the limit.
+#[test]
+fn a_run_is_sized_by_what_it_really_needs() {
+    let dir = tempfile::tempdir().unwrap();
+    let profile = dir.path().join("v.csv");
+    std::fs::write(&profile, "distance_m,speed_kmh\n0,40\n50,0.1\n60,40\n").unwrap();
+    succeeded(&railmon(&[
+        "simulate",
+        "--speed-profile",
+        profile.to_str().unwrap(),
+        "--model",
+        "two-axle5",
+        "--distance",
+        "100",
+    ]));
+    let out = dir.path().join("o");
+    refused(
+        &railmon(&[
+            "simulate",
+            "--speed",
+            "40",
+            "--distance",
+            "1e6",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--distance: the run would hold 35.54 GiB of time series in memory; at most 4 GiB",
+    );
+    assert!(!out.exists());
+}
+
 /// An output that is one of the run's inputs is refused and the input is
 /// left as it was (written atomically, it would have replaced it).
 #[test]
@@ -314,12 +392,20 @@ fn a_missing_required_argument_is_named() {
 #[test]
 fn a_run_too_long_names_what_sets_its_length() {
     refused(
-        &railmon(&["simulate", "--speed", "40", "--distance", "1e300"]),
-        "--distance: the run would take 9.000e301 steps",
+        &railmon(&["simulate", "--speed", "1", "--distance", "1e6"]),
+        "--distance: the run would take 3.600e9 steps",
     );
     refused(
-        &railmon(&["simulate", "--speed", "40", "--dt", "1e-12"]),
-        "lengthen --dt",
+        &railmon(&[
+            "simulate",
+            "--speed",
+            "40",
+            "--dt",
+            "1e-5",
+            "--duration",
+            "86400",
+        ]),
+        "--duration: the run would take 8.640e9 steps",
     );
 }
 
@@ -342,22 +428,25 @@ fn a_swept_value_is_checked_as_the_options() {
     );
 }
 
-/// A sensor fault that starts after the ride has ended is refused (it
-/// reported "detected never").
+/// A sensor fault too late to be scored is refused: one after the ride's
+/// end (it reported "detected never"), and one whose recovery horizon runs
+/// past it (it reported "back within tolerance never", exit 0).
 #[test]
-fn a_sensor_fault_after_the_ride_is_refused() {
-    refused(
-        &railmon(&[
-            "monitor",
-            "--speed",
-            "40",
-            "--synthetic",
-            "fra:5,track_length=300",
-            "--sensor-fault",
-            "stuck@500",
-        ]),
-        "starts after the ride",
-    );
+fn a_sensor_fault_too_late_to_score_is_refused() {
+    for fault in ["stuck@500", "stuck@10+1"] {
+        refused(
+            &railmon(&[
+                "monitor",
+                "--speed",
+                "40",
+                "--synthetic",
+                "fra:5,track_length=300",
+                "--sensor-fault",
+                fault,
+            ]),
+            "its recovery is watched for 25 s after its end",
+        );
+    }
 }
 
 /// The files in `dir`, sorted (hidden ones included).
@@ -448,7 +537,7 @@ fn an_interrupted_run_leaves_no_output() {
     let out = dir.path().join("out");
     // Hours of simulated running: far longer than the test waits.
     let mut child = Command::new(env!("CARGO_BIN_EXE_railmon"))
-        .args(["simulate", "--speed", "40", "--duration", "20000"])
+        .args(["simulate", "--speed", "40", "--duration", "5000"])
         .arg("--out")
         .arg(&out)
         .stdout(Stdio::null())
@@ -480,4 +569,24 @@ fn an_interrupted_run_leaves_no_output() {
     assert_eq!(code, Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     assert!(listing(dir.path()).is_empty(), "{:?}", listing(dir.path()));
+}
+
+/// A replay fault outside the recording is refused, not run for ever
+/// (`bus@0+4294967295` failed 4e9 transactions one by one).
+#[test]
+fn a_replay_fault_outside_the_recording_is_refused() {
+    let rec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../firmware/recordings/aalrt-40kmh.rmrec"
+    );
+    for fault in [
+        "bus@0+4294967295",
+        "missing@4294967295+1",
+        "stuck@10+4294967295",
+    ] {
+        refused(
+            &railmon(&["replay", rec, "--fault", fault]),
+            "does not fit the recording's",
+        );
+    }
 }

@@ -121,18 +121,52 @@ impl spi::Error for ReplayError {
     }
 }
 
-/// More than [`MAX_FAULTS`] faults were given.
+/// Faults a replay cannot take.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
-pub struct TooManyFaults;
+pub enum FaultError {
+    /// More than [`MAX_FAULTS`] faults were given.
+    TooMany,
+    /// A fault that starts at or after the recording's end, or lasts longer
+    /// than it (a bus outage of more transactions than the recording has
+    /// records: the loop makes one at least per sample), which would replay
+    /// nothing or run for ever.
+    Outside { fault: Fault, records: u32 },
+}
 
-impl fmt::Display for TooManyFaults {
+impl fmt::Display for FaultError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "more than {MAX_FAULTS} replay faults")
+        match self {
+            Self::TooMany => write!(f, "more than {MAX_FAULTS} replay faults"),
+            Self::Outside { fault, records } => write!(
+                f,
+                "{fault:?} does not fit the recording's {records} records: a fault \
+                 starts before the last record and lasts at most as many records \
+                 (transactions, for a bus error) as the recording holds"
+            ),
+        }
     }
 }
 
-impl core::error::Error for TooManyFaults {}
+impl core::error::Error for FaultError {}
+
+impl Fault {
+    /// Whether the fault starts within `records` records and ends by the
+    /// recording's end (a bus outage: no more transactions than records).
+    pub fn fits(&self, records: u32) -> bool {
+        let (at, span) = match *self {
+            Fault::BusError { at, transactions } => (at, transactions),
+            Fault::Stuck { at, records }
+            | Fault::Saturation { at, records }
+            | Fault::Missing { at, records } => (at, records),
+        };
+        let span_fits = match self {
+            Fault::BusError { .. } => span <= records,
+            _ => at.checked_add(span).is_some_and(|end| end <= records),
+        };
+        at < records && span_fits
+    }
+}
 
 /// Counts of what the replay did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -200,9 +234,13 @@ impl<'a> ReplaySpi<'a> {
     }
 
     /// The same with `faults` injected.
-    pub fn with_faults(mut self, faults: &'a [Fault]) -> Result<Self, TooManyFaults> {
+    pub fn with_faults(mut self, faults: &'a [Fault]) -> Result<Self, FaultError> {
         if faults.len() > MAX_FAULTS {
-            return Err(TooManyFaults);
+            return Err(FaultError::TooMany);
+        }
+        let records = self.recording.len();
+        if let Some(&fault) = faults.iter().find(|f| !f.fits(records)) {
+            return Err(FaultError::Outside { fault, records });
         }
         self.faults = faults;
         Ok(self)
@@ -583,4 +621,49 @@ pub struct NoDelay;
 
 impl embedded_hal::delay::DelayNs for NoDelay {
     fn delay_ns(&mut self, _: u32) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Fault;
+
+    #[test]
+    fn a_fault_fits_when_it_starts_and_ends_within_the_recording() {
+        let n = 100;
+        assert!(Fault::Stuck {
+            at: 0,
+            records: 100
+        }
+        .fits(n));
+        assert!(Fault::Missing { at: 99, records: 1 }.fits(n));
+        assert!(!Fault::Missing { at: 99, records: 2 }.fits(n));
+        assert!(!Fault::Saturation {
+            at: 100,
+            records: 1
+        }
+        .fits(n));
+        assert!(
+            !Fault::Stuck {
+                at: 1,
+                records: u32::MAX
+            }
+            .fits(n),
+            "no overflow"
+        );
+        assert!(Fault::BusError {
+            at: 5,
+            transactions: 100
+        }
+        .fits(n));
+        assert!(!Fault::BusError {
+            at: 0,
+            transactions: u32::MAX
+        }
+        .fits(n));
+        assert!(!Fault::BusError {
+            at: 100,
+            transactions: 1
+        }
+        .fits(n));
+    }
 }

@@ -39,7 +39,7 @@ pub const MAX_SAMPLES: usize = 2_000_000;
 pub struct RecordArgs {
     #[command(flatten)]
     pub track: TrackArgs,
-    /// Constant speed, km/h (0 < v ≤ 200).
+    /// Constant speed, km/h (1 to 150).
     #[arg(long, value_name = "KMH")]
     pub speed: f64,
     #[command(flatten)]

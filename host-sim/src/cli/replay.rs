@@ -83,10 +83,12 @@ pub fn replay(
         let _ = telemetry.send(body);
     };
     let mut samples = 0u32;
+    let progress = crate::io::progress::Progress::new("replay", u64::from(header.records));
     if faults.is_empty() {
         for record in recording.iter() {
             reporter.push(&record.sample(&header), &mut emit);
             samples += 1;
+            progress.at(u64::from(samples));
         }
     } else {
         let spi = ReplaySpi::new(recording)
@@ -103,6 +105,7 @@ pub fn replay(
         let mut stamps = ReplayStamps(&spi);
         while !spi.finished() {
             sensor.step(&mut reporter, &mut stamps, &mut NoWatchdog, &mut emit);
+            progress.at(u64::from(spi.position()));
         }
         samples = sensor.stats().samples;
     }

@@ -191,7 +191,13 @@ pub fn run(args: &RerunArgs) -> Result<(), Failure> {
     // The loop: states into one preallocated buffer, nothing allocated per step.
     let mut states = vec![0.0; steps * s];
     let mut best = f64::INFINITY;
-    for _ in 0..args.repeat {
+    // Counted between repeats, outside the timed loop.
+    let progress = crate::io::progress::Progress::new(
+        "rerun",
+        (steps as u64).saturating_mul(args.repeat as u64),
+    );
+    for r in 0..args.repeat {
+        progress.at((r * steps) as u64);
         let start = Instant::now();
         states[..s].copy_from_slice(&x0);
         for k in 0..steps - 1 {

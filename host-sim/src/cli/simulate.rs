@@ -13,7 +13,7 @@ use std::path::PathBuf;
 pub struct SimulateArgs {
     #[command(flatten)]
     pub track: TrackArgs,
-    /// Constant speed, km/h (0 < v ≤ 200).
+    /// Constant speed, km/h (1 to 150).
     #[arg(long, value_name = "KMH", required_unless_present = "speed_profile")]
     pub speed: Option<f64>,
     /// Speed against distance instead: CSV `distance_m,speed_kmh`.

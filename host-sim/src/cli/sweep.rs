@@ -142,6 +142,12 @@ pub fn run(args: &SweepArgs) -> Result<(), Failure> {
             // Each value checked as the option's, not the vehicle's.
             let (vehicle, kind) = args.sim.vehicle.choice().resolve()?;
             for &v in &values {
+                crate::limits::vehicle(param).check(v).map_err(|why| {
+                    InputError::option(
+                        "--param",
+                        format!("{}={}: {why}", param.key(), crate::limits::shown(v)),
+                    )
+                })?;
                 let mut p = vehicle.params;
                 p.set(param, Some(v));
                 crate::vehicle::AnyModel::from_params(kind, &p).map_err(|e| {

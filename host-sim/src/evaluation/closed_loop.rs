@@ -165,6 +165,14 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     if steps == 0 || steps > 200_000_000 {
         return Err(InputError::option("--distance", "the run must be 1 to 2e8 samples").into());
     }
+    // The truth's weighted series (six f32 a step) and the monitor's points.
+    let points_kept = steps / s.design.decimation as usize + 2;
+    crate::limits::check_memory(
+        "--distance",
+        (6 * core::mem::size_of::<f32>() * (steps + 1)) as f64
+            + (points_kept * core::mem::size_of::<Point>()) as f64,
+        "truth and estimates",
+    )?;
     let mut monitor = Monitor::new(s.design).map_err(|e| Failure::Other(e.to_string()))?;
     let mut sensor = SensorStream::new(s.sensor, s.seed);
     let full_scale = sensor
@@ -183,7 +191,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
     ];
     let mut true_wb: [Vec<f32>; 3] = core::array::from_fn(|_| Vec::with_capacity(steps + 1));
     let mut true_wk: [Vec<f32>; 3] = core::array::from_fn(|_| Vec::with_capacity(steps + 1));
-    let mut points = Vec::with_capacity(steps / s.design.decimation as usize + 2);
+    let mut points = Vec::with_capacity(points_kept);
     let mut events = Vec::new();
     let start_inputs = wheel_inputs::<W, U>(&plant.wheel_x, &rail, start_m, s.speed_m_s);
     let mut x = resting_state::<N, W, S>(&plant, &start_inputs);

@@ -5,7 +5,7 @@ use crate::error::{Failure, InputError};
 use crate::evaluation::closed_loop::{run, RunOutput, Scenario};
 use crate::evaluation::score::{
     comfort_score, compare_d1, sensor_fault_scores, suspension_score, track_score, ComfortRow,
-    ComfortScore, SensorFaultScore, SuspensionScore, TrackScore,
+    ComfortScore, SensorFaultScore, SuspensionScore, TrackScore, RECOVERY_HORIZON_S,
 };
 use crate::plant::drive::parse_stops;
 use crate::plant::faults::Fault;
@@ -162,7 +162,7 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         .map_err(|e| vehicle.param_error(&e))?;
     railmon_core::vehicle::model::vertical6(&vehicle.params)
         .map_err(|e| vehicle.param_error(&e))?;
-    let speed = speed_from_kmh(args.speed, "--speed")
+    let speed = speed_from_kmh(args.speed, "speed")
         .map_err(|e| InputError::option("--speed", e.to_string()))?;
     if !(0.0..=50.0).contains(&args.mismatch) {
         return Err(InputError::option("--mismatch", "must be in [0, 50] percent").into());
@@ -177,33 +177,37 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
     let (track, source) = args.track.load("--synthetic")?;
     let (start, end) = crate::plant::TrackRail::new(&track).extent_m();
     let distance = match args.distance {
-        Some(d) if !(d.is_finite() && d > 0.0) => {
-            return Err(
-                InputError::option("--distance", format!("must be positive, got {d}")).into(),
-            )
-        }
-        Some(d) => d,
+        Some(d) => crate::limits::DISTANCE_M.option("--distance", d)?,
         None => end - start,
     };
     let stops = args.stops.as_deref().map(parse_stops).transpose()?;
-    // A sensor fault after the ride has ended would be "detected never".
-    let ends_by_s = crate::plant::drive::Drive::new(speed, stops).duration_bound_s(distance);
-    if let Some(f) = sensor_faults.iter().find(|f| f.start_s >= ends_by_s) {
-        return Err(InputError::option(
-            "--sensor-fault",
-            format!(
-                "{}@{} starts after the ride, which ends by {ends_by_s:.1} s",
-                f.kind.name(),
-                f.start_s
-            ),
-        )
-        .into());
-    }
     let fs = match sensor {
         SensorModel::Adxl355(p) => p.odr_hz,
         SensorModel::Ideal => ADXL355_DEFAULT_ODR_HZ,
     };
     let config = MonitorConfig::new(vehicle.params, fs);
+    // A sensor fault is scored on its detection and on the recovery after
+    // it, watched for RECOVERY_HORIZON_S: one that ends later than that
+    // before the ride's end would be "recovered never" (or "detected never").
+    let ends_s = crate::plant::drive::Drive::new(speed, stops).duration_s(distance, 1.0 / fs);
+    if let Some(f) = sensor_faults
+        .iter()
+        .find(|f| f.start_s + f.duration_s + RECOVERY_HORIZON_S > ends_s)
+    {
+        return Err(InputError::option(
+            "--sensor-fault",
+            format!(
+                "{}@{}+{} ends {:.1} s before the ride does, at {ends_s:.1} s: its recovery is \
+                 watched for {RECOVERY_HORIZON_S} s after its end (inject it earlier or lengthen \
+                 the ride)",
+                f.kind.name(),
+                f.start_s,
+                f.duration_s,
+                ends_s - f.start_s - f.duration_s
+            ),
+        )
+        .into());
+    }
     // The shortest ride scored: the estimates' settling, then one comfort
     // interval (under it every figure was NaN, with exit 0).
     let need_s = railmon_core::monitor::RESETTLE_S + config.comfort_interval_s;
@@ -240,22 +244,9 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         seed: args.seed,
         rail: args.rail,
     };
-    let bar = progress.then(|| {
-        let b = indicatif::ProgressBar::new(1000);
-        b.set_style(
-            indicatif::ProgressStyle::with_template("monitor {bar:40} {percent:>3}% {eta}")
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-        );
-        b
-    });
-    let run = run(&scenario, |f| {
-        if let Some(b) = &bar {
-            b.set_position((f * 1000.0) as u64);
-        }
-    })?;
-    if let Some(b) = bar {
-        b.finish_and_clear();
-    }
+    let bar = crate::io::progress::Progress::with("monitor", 1000, progress);
+    let run = run(&scenario, |f| bar.at((f * 1000.0) as u64))?;
+    drop(bar);
     let d1 = compare_d1(&run, &config.track);
     let track_d1 = track_score(&d1, &sensor_faults);
     let (comfort_rows, comfort) = comfort_score(&run, config.comfort_interval_s);

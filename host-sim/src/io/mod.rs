@@ -3,3 +3,4 @@
 pub mod numeric_csv;
 pub mod output;
 pub mod output_set;
+pub mod progress;

@@ -62,6 +62,7 @@ enum Phase {
 /// The train's speed, sample by sample: the cruising speed throughout, or
 /// with [`Stops`]. Its distance is the sum of speed × period, as the
 /// monitor sums it.
+#[derive(Debug, Clone)]
 pub struct Drive {
     cruise_m_s: f64,
     stops: Option<Stops>,
@@ -107,6 +108,19 @@ impl Drive {
                 cruise + count * (s.dwell_s + self.cruise_m_s / s.accel_m_s2 + 2.0 * jerk) + 1.0
             }
         }
+    }
+
+    /// How long a run of `distance_m` lasts at samples of `period`, s: the
+    /// drive stepped as a run steps it, until it has passed the distance.
+    pub fn duration_s(&self, distance_m: f64, period: f64) -> f64 {
+        let mut drive = self.clone();
+        let bound = (self.duration_bound_s(distance_m) / period).ceil() as usize;
+        let mut k = 0;
+        while drive.run_m <= distance_m && k < bound {
+            drive.step(k, period);
+            k += 1;
+        }
+        k as f64 * period
     }
 
     /// Advances from sample `k` (time `k · period`) to the next; the train's

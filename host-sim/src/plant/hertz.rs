@@ -190,7 +190,10 @@ pub fn run_hertz_with(
     // At rest on the rail where it starts (the linearised contact's rest:
     // the contact force there is the static load's, to first order).
     let mut x = resting_state::<N, W, S>(model, &inputs(s));
+    // Counted in substeps: the work, whatever the step.
+    let progress = crate::io::progress::Progress::new("simulate (Hertz)", (steps * n) as u64);
     for k in 0..=steps {
+        progress.at((k * n) as u64);
         let t = k as f64 * spec.dt;
         let u = inputs(s);
         let dx = plant.derivative(&x, &u);

@@ -14,6 +14,8 @@ pub mod record;
 pub mod speed;
 
 use crate::error::{Failure, InputError};
+use crate::io::progress::Progress;
+use crate::limits;
 use railmon_core::dynamics::statespace::{state_space, Discrete, StateSpace};
 use railmon_core::linalg::{generalized_symmetric_eigen, ColumnMajor};
 use railmon_core::vehicle::model::{Coord, Model, RIGID_EIGENVALUE_RATIO};
@@ -48,14 +50,13 @@ impl Stop {
     /// From the `--distance M` and `--duration S` options (at most one is
     /// given; neither means the profile's end).
     pub fn from_options(distance: Option<f64>, duration: Option<f64>) -> Result<Self, InputError> {
-        let positive = |v: f64| v.is_finite() && v > 0.0;
-        let bad =
-            |option: &str, v: f64| InputError::option(option, format!("must be positive, got {v}"));
         match (distance, duration) {
-            (Some(d), _) if !positive(d) => Err(bad("--distance", d)),
-            (_, Some(t)) if !positive(t) => Err(bad("--duration", t)),
-            (Some(d), _) => Ok(Stop::Distance(d)),
-            (_, Some(t)) => Ok(Stop::Duration(t)),
+            (Some(d), _) => limits::DISTANCE_M
+                .option("--distance", d)
+                .map(Stop::Distance),
+            (_, Some(t)) => limits::DURATION_S
+                .option("--duration", t)
+                .map(Stop::Duration),
             _ => Ok(Stop::ProfileEnd),
         }
     }
@@ -98,10 +99,14 @@ pub fn default_dt(f_max_hz: f64) -> f64 {
 
 /// Checks `dt` against the model's fastest mode.
 pub fn check_dt(dt: f64, f_max_hz: f64) -> Result<(), InputError> {
-    if !dt.is_finite() || dt <= 0.0 {
+    if !dt.is_finite() || dt < limits::MIN_DT_S {
         return Err(InputError::option(
             "--dt",
-            format!("must be positive, got {dt}"),
+            format!(
+                "{} s is not a step railmon takes: at least {:e} s",
+                limits::shown(dt),
+                limits::MIN_DT_S
+            ),
         ));
     }
     if dt > max_dt(f_max_hz) {
@@ -148,7 +153,18 @@ pub fn wheel_inputs<const W: usize, const U: usize>(
     u
 }
 
-/// Distance wheelset 1 covers before the run stops, m, and the step count.
+/// The option that sets a run's length, for messages.
+pub fn length_option(stop: Stop) -> &'static str {
+    match stop {
+        Stop::Distance(_) => "--distance",
+        Stop::Duration(_) => "--duration",
+        Stop::ProfileEnd => "--track",
+    }
+}
+
+/// Distance wheelset 1 covers before the run stops, m, and the step count;
+/// refused up front when the steps or the memory the recording needs are
+/// over [`limits`](crate::limits).
 pub fn run_length<const N: usize, const W: usize>(
     model: &Model<N, W>,
     track: &dyn RailProfile,
@@ -156,28 +172,40 @@ pub fn run_length<const N: usize, const W: usize>(
 ) -> Result<(f64, usize), InputError> {
     let (start, end) = track.extent_m();
     let spread = model.wheel_x[0] - model.wheel_x[W - 1];
-    // What sets the run's length, for the message.
-    let (distance, duration, option) = match spec.stop {
-        Stop::Distance(d) => (d, d / spec.speed.min(), "--distance"),
-        Stop::Duration(t) => (f64::INFINITY, t, "--duration"),
-        Stop::ProfileEnd => {
-            let d = end - start + spread;
-            (d, d / spec.speed.min(), "--track")
+    let distance = match spec.stop {
+        Stop::Distance(d) => d,
+        Stop::Duration(_) => f64::INFINITY,
+        Stop::ProfileEnd => end - start + spread,
+    };
+    let (duration, steps) = match (spec.stop, &spec.speed) {
+        (Stop::Duration(t), _) => (t, (t / spec.dt).ceil()),
+        (_, Speed::Constant(v)) => (distance / v, (distance / v / spec.dt).ceil()),
+        // The plant's midpoint rule covers the distance within O(dt²) of
+        // the exact time: a margin of steps, the loop stops on distance.
+        (_, profile) => {
+            let t = profile.time_between(start, start + distance);
+            (t, (t * (1.0 + 1e-3) / spec.dt).ceil() + 2.0)
         }
     };
-    let steps = (duration / spec.dt).ceil();
-    if !(1.0..=5.0e8).contains(&steps) {
+    let option = length_option(spec.stop);
+    if !(1.0..=limits::MAX_RUN_STEPS).contains(&steps) {
         return Err(InputError::option(
             option,
             format!(
-                "the run would take {steps:.3e} steps of {} s ({duration:.3e} s at the slowest \
-                 {:.3} km/h); allowed 1 to 5e8: shorten the run or lengthen --dt",
+                "the run would take {steps:.3e} steps of {} s ({duration:.3e} s); allowed 1 to \
+                 {:e}: shorten the run or lengthen --dt",
                 spec.dt,
-                spec.speed.min() * 3.6
+                limits::MAX_RUN_STEPS
             ),
         ));
     }
-    Ok((distance, steps as usize))
+    let steps = steps as usize;
+    limits::check_memory(
+        option,
+        Recorder::bytes::<N, W>(steps, spec.record_every),
+        "time series",
+    )?;
+    Ok((distance, steps))
 }
 
 /// The state space of a model, or a numerical failure.
@@ -247,7 +275,9 @@ pub fn run_linear<const N: usize, const W: usize, const S: usize, const U: usize
     let start = s;
     let start_inputs = wheel_inputs::<W, U>(&model.wheel_x, track, s, spec.speed.at(s));
     let mut x = resting_state::<N, W, S>(model, &start_inputs);
+    let progress = Progress::new("simulate", steps as u64);
     for k in 0..=steps {
+        progress.at(k as u64);
         let t = k as f64 * spec.dt;
         let v = spec.speed.at(s);
         let u = wheel_inputs::<W, U>(&model.wheel_x, track, s, v);

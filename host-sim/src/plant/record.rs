@@ -94,6 +94,21 @@ fn unit(is_angle: bool, order: usize) -> &'static str {
 }
 
 impl Recorder {
+    /// The values a row holds for a model of `N` coordinates and `W`
+    /// wheelsets: time, distance, speed; the coordinates, their rates and
+    /// accelerations; the rail inputs and their rates; the floor points.
+    pub const fn width<const N: usize, const W: usize>() -> usize {
+        3 + 3 * N + 2 * W + FLOOR_NAMES.len()
+    }
+
+    /// The bytes [`Recorder::new`] reserves for `steps` steps.
+    pub fn bytes<const N: usize, const W: usize>(steps: usize, every: usize) -> f64 {
+        let kept = (steps / every.max(1) + 2) as f64;
+        let value = core::mem::size_of::<f64>() as f64;
+        kept * Self::width::<N, W>() as f64 * value
+            + (steps + 2) as f64 * FLOOR_NAMES.len() as f64 * value
+    }
+
     /// A recorder for `steps` steps of `model`, keeping every `every`-th.
     pub fn new<const N: usize, const W: usize>(
         model: &Model<N, W>,
@@ -143,6 +158,7 @@ impl Recorder {
         let every = every.max(1);
         let kept = steps / every + 2;
         let width = columns.len();
+        debug_assert_eq!(width, Self::width::<N, W>());
         Self {
             data: Vec::with_capacity(kept * width),
             acc: vec![Accumulator::default(); width],

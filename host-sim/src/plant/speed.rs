@@ -2,10 +2,8 @@
 //! distance for acceleration and braking.
 
 use crate::error::InputError;
+use crate::limits::{self, Range};
 use std::path::Path;
-
-/// The highest speed railmon accepts, km/h (light rail runs at ≤ 70 km/h).
-pub const MAX_SPEED_KMH: f64 = 200.0;
 
 /// Speed against distance travelled by wheelset 1.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,28 +24,28 @@ pub struct SpeedError {
     /// What the speed is, in the message ("speed", an option's name).
     pub what: &'static str,
     pub kmh: f64,
+    /// The range it is outside.
+    pub range: Range,
 }
 
 impl std::fmt::Display for SpeedError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let (what, kmh) = (self.what, self.kmh);
-        if !kmh.is_finite() || kmh <= 0.0 {
-            write!(f, "{what} must be positive, got {kmh} km/h")
-        } else {
-            write!(
-                f,
-                "{what} {kmh} km/h is over the {MAX_SPEED_KMH} km/h limit"
-            )
-        }
+        let why = self.range.check(self.kmh).err().unwrap_or_default();
+        write!(f, "{} {why}", self.what)
     }
 }
 
 impl std::error::Error for SpeedError {}
 
-/// Checks a speed in km/h and converts it to m/s.
+/// Checks a constant speed in km/h ([`limits::SPEED_KMH`]) and converts it
+/// to m/s.
 pub fn speed_from_kmh(kmh: f64, what: &'static str) -> Result<f64, SpeedError> {
-    if !kmh.is_finite() || kmh <= 0.0 || kmh > MAX_SPEED_KMH {
-        return Err(SpeedError { what, kmh });
+    in_range(kmh, what, limits::SPEED_KMH)
+}
+
+fn in_range(kmh: f64, what: &'static str, range: Range) -> Result<f64, SpeedError> {
+    if !range.contains(kmh) {
+        return Err(SpeedError { what, kmh, range });
     }
     Ok(kmh / 3.6)
 }
@@ -62,7 +60,7 @@ impl Speed {
 
     /// Reads a speed profile: CSV with `#` comments and the header
     /// `distance_m,speed_kmh`; distances strictly increasing, speeds in
-    /// (0, 200] km/h.
+    /// [`limits::PROFILE_SPEED_KMH`].
     pub fn read_profile(path: &Path) -> Result<Self, InputError> {
         const COLUMNS: [&str; 2] = ["distance_m", "speed_kmh"];
         let t = crate::io::numeric_csv::read(path, &COLUMNS, &COLUMNS)?;
@@ -76,7 +74,7 @@ impl Speed {
             .iter()
             .zip(&t.lines)
             .map(|(&kmh, &line)| {
-                speed_from_kmh(kmh, "speed")
+                in_range(kmh, "speed", limits::PROFILE_SPEED_KMH)
                     .map_err(|e| InputError::new(path, Some(line), Some(COLUMNS[1]), e.to_string()))
             })
             .collect::<Result<Vec<_>, _>>()?;
@@ -105,6 +103,32 @@ impl Speed {
                 speed_m_s.iter().copied().fold(f64::INFINITY, f64::min)
             }
         }
+    }
+
+    /// The time wheelset 1 takes from `from` to `to` (m, `from ≤ to`), s:
+    /// exact for the piecewise linear profile, where `dt = ds / v` gives
+    /// `Δs ln(v₁/v₀) / (v₁ − v₀)` over each piece (`Δs / v` where flat).
+    pub fn time_between(&self, from: f64, to: f64) -> f64 {
+        let xs = match self {
+            Speed::Constant(v) => return (to - from) / v,
+            Speed::Profile { distance_m, .. } => distance_m,
+        };
+        // The pieces: before the first point, between points, after the last.
+        let mut knots = vec![from];
+        knots.extend(xs.iter().copied().filter(|&x| x > from && x < to));
+        knots.push(to);
+        knots
+            .windows(2)
+            .map(|w| {
+                let (v0, v1) = (self.at(w[0]), self.at(w[1]));
+                let ds = w[1] - w[0];
+                if (v1 - v0).abs() <= 1e-12 * v0.max(v1) {
+                    ds / v0
+                } else {
+                    ds * (v1 / v0).ln() / (v1 - v0)
+                }
+            })
+            .sum()
     }
 
     /// The highest speed anywhere, m/s.
@@ -165,6 +189,26 @@ mod tests {
     }
 
     #[test]
+    fn the_time_between_two_points_is_the_integral_of_ds_over_v() {
+        let s = Speed::Profile {
+            distance_m: vec![0.0, 100.0, 200.0],
+            speed_m_s: vec![10.0, 5.0, 5.0],
+        };
+        // Flat before 0 and after 200; v = 10 − 0.05 s in between, whose
+        // time from 0 to 100 is ∫ ds / (10 − 0.05 s) = 20 ln 2.
+        let exact = 1.0 + 20.0 * 2f64.ln() + 100.0 / 5.0 + 10.0;
+        assert!((s.time_between(-10.0, 250.0) - exact).abs() < 1e-9);
+        // The integration the plant runs takes the same time to cover it.
+        let (mut x, mut t, dt) = (-10.0, 0.0, 1e-3);
+        while x < 250.0 {
+            x = s.advance(x, dt);
+            t += dt;
+        }
+        assert!((t - exact).abs() < 2.0 * dt, "{t} vs {exact}");
+        assert_eq!(Speed::Constant(8.0).time_between(0.0, 100.0), 12.5);
+    }
+
+    #[test]
     fn bad_profiles_name_the_line() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("v.csv");
@@ -175,11 +219,11 @@ mod tests {
             ),
             (
                 "distance_m,speed_kmh\n0,0\n",
-                "v.csv:2: speed_kmh: speed must be positive",
+                "v.csv:2: speed_kmh: speed 0 km/h is outside the accepted 0.1 to 150 km/h",
             ),
             (
                 "distance_m,speed_kmh\n0,250\n",
-                "v.csv:2: speed_kmh: speed 250 km/h is over",
+                "v.csv:2: speed_kmh: speed 250 km/h is outside",
             ),
             (
                 "distance_m,speed_kmh\n0,fast\n",
