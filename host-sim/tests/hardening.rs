@@ -168,6 +168,21 @@ fn a_run_is_sized_by_what_it_really_needs() {
         "--distance: the run would hold 35.54 GiB of time series in memory; at most 4 GiB",
     );
     assert!(!out.exists());
+    refused(
+        &railmon(&[
+            "simulate",
+            "--speed",
+            "40",
+            "--model",
+            "two-axle5",
+            "--duration",
+            "10000",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--duration: timeseries.csv would be about 6.0 GB; at most 4 GB",
+    );
+    assert!(!out.exists());
 }
 
 /// An output that is one of the run's inputs is refused and the input is

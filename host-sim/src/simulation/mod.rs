@@ -6,7 +6,7 @@ use crate::error::{Failure, InputError};
 use crate::io::output::{create_dir, write_file, write_json};
 use crate::plant::faults::Fault;
 use crate::plant::hertz::{run_hertz, ContactLoss};
-use crate::plant::record::{Recording, Stats};
+use crate::plant::record::{Recorder, Recording, Stats};
 use crate::plant::speed::Speed;
 use crate::plant::{
     check_dt, default_dt, linear_system, run_linear, RailProfile, RunSpec, Stop, TrackRail,
@@ -199,6 +199,16 @@ fn run_model<const N: usize, const W: usize, const S: usize, const U: usize>(
         stop: setup.stop,
         record_every,
     };
+    if sim.out.is_some() {
+        // timeseries.csv: every kept row's values in e-notation, ≤ 24 bytes.
+        let (_, steps) = crate::plant::run_length(m, &rail, &spec)?;
+        let rows = (steps / record_every + 2) as f64;
+        crate::limits::check_output(
+            crate::plant::length_option(spec.stop),
+            rows * (Recorder::width::<N, W>() * 24) as f64,
+            "timeseries.csv",
+        )?;
+    }
     let (recording, contact, plant) = if sim.hertz {
         let vertical = railmon_core::vehicle::model::vertical10(&setup.vehicle.params)
             .map_err(|e| setup.vehicle.param_error(&e))?;

@@ -28,6 +28,7 @@
 use super::MAX_IRREGULARITY_M;
 use crate::error::{Failure, InputError};
 use crate::io::numeric_csv;
+use crate::limits;
 use std::path::Path;
 
 const DISTANCE: &str = "distance_m";
@@ -137,6 +138,7 @@ impl TrackProfile {
         let t = numeric_csv::parse(path, bytes, &COLUMNS, &[DISTANCE, VERTICAL])?;
         let distance_m = t.column(0).to_vec();
         numeric_csv::check_increasing(path, &t, &distance_m, DISTANCE, "m")?;
+        check_distances(path, &t, &distance_m)?;
         for (i, name) in COLUMNS.iter().enumerate().skip(1) {
             if let Some(row) = t
                 .column(i)
@@ -423,12 +425,64 @@ impl TrackProfile {
     }
 }
 
+/// Distances within [`limits::MAX_TRACK_DISTANCE_M`] and spaced by
+/// [`limits::TRACK_SPACING_M`] (a survey's points; closer or sparser is
+/// wrong units or a broken file); the error names the row.
+fn check_distances(
+    path: &Path,
+    t: &numeric_csv::NumericTable,
+    distance_m: &[f64],
+) -> Result<(), InputError> {
+    let at = |i: usize, why: String| InputError::new(path, Some(t.lines[i]), Some(DISTANCE), why);
+    if let Some(i) = distance_m
+        .iter()
+        .position(|d| d.abs() > limits::MAX_TRACK_DISTANCE_M)
+    {
+        return Err(at(
+            i,
+            format!(
+                "{} m is beyond the {} m a line's chainage reaches",
+                limits::shown(distance_m[i]),
+                limits::shown(limits::MAX_TRACK_DISTANCE_M)
+            ),
+        ));
+    }
+    for (i, w) in distance_m.windows(2).enumerate() {
+        limits::TRACK_SPACING_M
+            .check(w[1] - w[0])
+            .map_err(|why| at(i + 1, format!("the step from the previous point: {why}")))?;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn parse(text: &str) -> Result<TrackProfile, InputError> {
         TrackProfile::parse(Path::new("t.csv"), text.as_bytes())
+    }
+
+    #[test]
+    fn points_too_close_too_far_apart_or_too_far_out_are_refused_at_their_row() {
+        for (text, want) in [
+            (
+                "distance_m,vertical_m\n0,0\n0.0001,0\n",
+                "t.csv:3: distance_m: the step from the previous point: 1e-4 m is outside the accepted 0.001 to 100 m",
+            ),
+            (
+                "distance_m,vertical_m\n0,0\n5,0\n505,0\n",
+                "t.csv:4: distance_m: the step from the previous point: 500 m is outside",
+            ),
+            (
+                "distance_m,vertical_m\n1e300,0\n1e301,0\n",
+                "t.csv:2: distance_m: 1e300 m is beyond the 1e7 m",
+            ),
+        ] {
+            let e = parse(text).unwrap_err().to_string();
+            assert!(e.starts_with(want), "{e}");
+        }
+        assert!(parse("distance_m,vertical_m\n0,0\n0.001,0\n100.001,0\n").is_ok());
     }
 
     #[test]
