@@ -13,6 +13,7 @@ pub mod error;
 pub mod evaluation;
 pub mod io;
 pub mod limits;
+pub mod measured;
 pub mod plant;
 pub mod plot;
 pub mod sensor;

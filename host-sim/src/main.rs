@@ -41,6 +41,8 @@ enum Command {
     Comfort(cli::comfort::ComfortArgs),
     /// Run the onboard monitor on a simulated ride and score it against the truth.
     Monitor(Box<cli::monitor::MonitorArgs>),
+    /// Run the onboard monitor on measured rides (ride files: the accelerometer on bogie 1 and the speed).
+    Analyse(cli::analyse::AnalyseArgs),
     /// Decode the monitor's frames from a byte file: one JSON line per good frame.
     Decode(cli::decode::DecodeArgs),
     /// Record what the ADXL355 on bogie 1 returns over a scenario: its raw data registers, speed and time, for the firmware's replay.
@@ -90,6 +92,7 @@ fn main() -> ExitCode {
         Some(Command::Weighting(args)) => cli::comfort::run_weighting(args),
         Some(Command::Comfort(args)) => cli::comfort::run_comfort(args),
         Some(Command::Monitor(args)) => cli::monitor::run_cmd(args),
+        Some(Command::Analyse(args)) => cli::analyse::run(args),
         Some(Command::Decode(args)) => cli::decode::run(args),
         Some(Command::Record(args)) => cli::record::run(args),
         Some(Command::Replay(args)) => cli::replay::run(args),

@@ -152,7 +152,11 @@ fn bad_vehicle_files_are_rejected_with_one_clear_line() {
     let negative = good.replace("mass_kg = 4200.0", "mass_kg = -4200.0");
     assert_rejected(
         Some(&negative),
-        &["bogie.mass_kg", "is outside the accepted 100 to 20000 kg", "-4200"],
+        &[
+            "bogie.mass_kg",
+            "is outside the accepted 100 to 20000 kg",
+            "-4200",
+        ],
     );
     // Geometry that does not fit: wheelbase longer than the bogie spacing.
     let long = good

@@ -231,12 +231,21 @@ fn assert_rejected(args: &[&str], expect: &str) {
 
 #[test]
 fn bad_options_are_one_clear_line() {
-    assert_rejected(&["--speed", "0"], "speed 0 km/h is outside the accepted 1 to 150 km/h");
+    assert_rejected(
+        &["--speed", "0"],
+        "speed 0 km/h is outside the accepted 1 to 150 km/h",
+    );
     assert_rejected(&["--speed", "250"], "speed 250 km/h is outside");
     assert_rejected(&["--speed", "40", "--dt", "0.05"], "fastest mode");
-    assert_rejected(&["--speed", "40", "--dt=-1"], "-1 s is not a step railmon takes");
+    assert_rejected(
+        &["--speed", "40", "--dt=-1"],
+        "-1 s is not a step railmon takes",
+    );
     assert_rejected(&["--speed", "40", "--bogus"], "unexpected argument");
-    assert_rejected(&["--speed", "40", "--distance=-5"], "--distance: -5 m is outside");
+    assert_rejected(
+        &["--speed", "40", "--distance=-5"],
+        "--distance: -5 m is outside",
+    );
     assert_rejected(&["--speed", "40", "--fault", "primary.damper.9=0"], "index");
     assert_rejected(
         &["--speed", "40", "--fault", "primary.damper.1=20"],

@@ -552,7 +552,7 @@ fn an_interrupted_run_leaves_no_output() {
     let out = dir.path().join("out");
     // Hours of simulated running: far longer than the test waits.
     let mut child = Command::new(env!("CARGO_BIN_EXE_railmon"))
-        .args(["simulate", "--speed", "40", "--duration", "5000"])
+        .args(["simulate", "--speed", "40", "--duration", "3000"])
         .arg("--out")
         .arg(&out)
         .stdout(Stdio::null())
@@ -566,6 +566,11 @@ fn an_interrupted_run_leaves_no_output() {
             started.elapsed().as_secs() < 60,
             "no staging directory appeared"
         );
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+            panic!("the run ended before it was interrupted ({status}): {err}");
+        }
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     let status = Command::new("kill")

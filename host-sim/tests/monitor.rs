@@ -249,7 +249,7 @@ fn a_tram_braking_to_its_stops_is_no_sensor_fault() {
     );
     // The estimate's segments: one between stops, each ended by the stop's
     // reset, none bridging a stop.
-    let segments = railmon_sim::evaluation::ride_files::segments(&out.run);
+    let segments = railmon_sim::evaluation::ride_files::segments(&out.run.points, &out.run.events);
     let ended: Vec<_> = segments.iter().map(|s| s.ended_by).collect();
     assert_eq!(ended, ["speed_range", "speed_range", "end"]);
     for (seg, stop) in segments.iter().zip([300.0, 600.0]) {

@@ -70,6 +70,7 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         seed: 1,
         distance: None,
         rail: Default::default(),
+        export_ride: None,
     };
     let result = monitor(&ride, std::io::IsTerminal::is_terminal(&std::io::stderr()))?;
     write_outputs(&set.path().join("monitor"), &result)?;

@@ -1,6 +1,7 @@
 //! The `railmon` subcommands: one module each, with its options and its
 //! output; each calls only the layers below `cli`.
 
+pub mod analyse;
 pub mod args;
 pub mod comfort;
 pub mod decode;

@@ -62,6 +62,10 @@ pub struct MonitorArgs {
     /// and plots here.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
+    /// Also write the samples the monitor got as a ride file (CSV), the
+    /// input `railmon analyse` takes.
+    #[arg(long, value_name = "FILE")]
+    pub export_ride: Option<PathBuf>,
     /// Print summary.json on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -83,6 +87,7 @@ impl MonitorArgs {
             seed: self.seed,
             distance: self.distance,
             rail: self.rail,
+            export_ride: self.export_ride.clone(),
         }
     }
 }
@@ -90,6 +95,9 @@ impl MonitorArgs {
 /// Runs `railmon monitor`.
 pub fn run_cmd(args: &MonitorArgs) -> Result<(), Failure> {
     let inputs = given(&[&args.track.track, &args.vehicle]);
+    if let Some(ride) = &args.export_ride {
+        crate::io::output::not_an_input(ride, "--export-ride", &inputs)?;
+    }
     let set = args
         .out
         .as_deref()

@@ -24,8 +24,7 @@ use railmon_core::messages::sample::Sample;
 use railmon_core::units::GRAVITY;
 use railmon_core::vehicle::model::Model;
 use railmon_firmware::adxl355::{
-    Mounting as AxisMounting, MountingError, OutputDataRate, Range as FwRange, SignedAxis, RAW_MAX,
-    RAW_MIN,
+    Mounting as AxisMounting, OutputDataRate, Range as FwRange, RAW_MAX, RAW_MIN,
 };
 use railmon_firmware::replay::recording::{encode_frame, sensor_codes, Header, Record};
 use std::path::PathBuf;
@@ -103,34 +102,9 @@ pub fn odr_hz(odr: OutputDataRate) -> f64 {
     4000.0 / f64::from(1u32 << odr.bits())
 }
 
-/// `x,y,z` of signed sensor axes (`+x`, `-Y`, `z`...).
+/// `--mounting`: `x,y,z` of signed sensor axes (`+x`, `-Y`, `z`...).
 pub fn parse_mounting(text: &str) -> Result<AxisMounting, InputError> {
-    let err = |why: String| InputError::option("--mounting", why);
-    let axes: Vec<&str> = text.split(',').map(str::trim).collect();
-    let [x, y, z] = axes[..] else {
-        return Err(err(format!(
-            "'{text}': give three signed sensor axes for vehicle x, y, z, e.g. +x,+y,+z"
-        )));
-    };
-    let one = |s: &str| -> Result<SignedAxis, InputError> {
-        let (minus, letter) = match s.as_bytes() {
-            [b'-', l] => (true, *l),
-            [b'+', l] | [l] => (false, *l),
-            _ => return Err(err(format!("'{s}' is not a signed axis (+x, -y, z...)"))),
-        };
-        Ok(match (letter.to_ascii_lowercase(), minus) {
-            (b'x', false) => SignedAxis::PlusX,
-            (b'x', true) => SignedAxis::MinusX,
-            (b'y', false) => SignedAxis::PlusY,
-            (b'y', true) => SignedAxis::MinusY,
-            (b'z', false) => SignedAxis::PlusZ,
-            (b'z', true) => SignedAxis::MinusZ,
-            _ => return Err(err(format!("'{s}' is not a signed axis (+x, -y, z...)"))),
-        })
-    };
-    AxisMounting::new(one(x)?, one(y)?, one(z)?).map_err(|MountingError::RepeatedAxis(a)| {
-        err(format!("'{text}' reads sensor axis {a} twice"))
-    })
+    crate::sensor::axes::parse_mounting(text).map_err(|why| InputError::option("--mounting", why))
 }
 
 /// The sensor model's and the firmware's range.
@@ -305,6 +279,7 @@ pub fn run(args: &RecordArgs) -> Result<(), Failure> {
 mod tests {
     use super::*;
     use railmon_core::messages::sample::Validity;
+    use railmon_firmware::adxl355::SignedAxis;
     use railmon_firmware::adxl355::{
         Adxl355 as Driver, Adxl355Error, Config, SelfTestConfig, STANDARD_GRAVITY,
     };

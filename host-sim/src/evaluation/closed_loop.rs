@@ -21,6 +21,7 @@ use railmon_core::comfort::{Weighting, WeightingFilter};
 use railmon_core::dynamics::modal::natural_frequencies_hz;
 use railmon_core::linalg::ColumnMajor;
 use railmon_core::messages::event::Event;
+use railmon_core::messages::sample::Sample;
 use railmon_core::monitor::{Monitor, MonitorDesign};
 use railmon_core::vehicle::model::{vertical10, Coord, Vertical10};
 use railmon_core::vehicle::params::VehicleParams;
@@ -33,7 +34,8 @@ pub struct Point {
     pub distance_m: f64,
     pub speed_m_s: f32,
     pub rail_est_m: f32,
-    pub rail_true_m: f64,
+    /// The plant's rail under wheelset 1; `None` on a measured ride.
+    pub rail_true_m: Option<f64>,
     pub settled: bool,
     /// The step had a measurement (not a prediction through a blind stretch).
     pub measured: bool,
@@ -44,6 +46,23 @@ pub struct Point {
     /// The first estimate after the observers restarted (the rail level
     /// jumps): the monitor's track analysis starts a new stretch here.
     pub fresh: bool,
+}
+
+impl Point {
+    /// The monitor's estimate `e`, with the truth if there is one.
+    pub fn new(e: &railmon_core::monitor::Estimate, rail_true_m: Option<f64>) -> Self {
+        Self {
+            time_s: e.time_s,
+            distance_m: e.distance_m,
+            speed_m_s: e.speed_m_s,
+            rail_est_m: e.rail_m,
+            rail_true_m,
+            settled: e.settled,
+            measured: e.innovation.is_some(),
+            tracked: e.tracked,
+            fresh: e.fresh,
+        }
+    }
 }
 
 /// What a closed-loop run produced.
@@ -105,8 +124,13 @@ fn plant_model(s: &Scenario) -> Result<Vertical10, Failure> {
     Ok(m)
 }
 
-/// Runs the loop.
-pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, Failure> {
+/// Runs the loop; `on_sample` sees every sample delivered to the monitor,
+/// as the monitor gets it.
+pub fn run(
+    s: &Scenario,
+    mut on_progress: impl FnMut(f64),
+    mut on_sample: impl FnMut(&Sample),
+) -> Result<RunOutput, Failure> {
     const N: usize = 10;
     const W: usize = 4;
     const S: usize = 20;
@@ -226,6 +250,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
         let mut sample = sensor.sample(t, f, v);
         let deliver = injector.apply(t, &mut sample);
         if deliver {
+            on_sample(&sample);
             let out = monitor.push(&sample);
             if out.estimated {
                 let e = monitor.estimate();
@@ -245,17 +270,7 @@ pub fn run(s: &Scenario, mut on_progress: impl FnMut(f64)) -> Result<RunOutput, 
                     }
                     margin_n += 1;
                 }
-                points.push(Point {
-                    time_s: e.time_s,
-                    distance_m: e.distance_m,
-                    speed_m_s: e.speed_m_s,
-                    rail_est_m: e.rail_m,
-                    rail_true_m: rail.height_m(start_m + e.distance_m),
-                    settled: e.settled,
-                    measured: e.innovation.is_some(),
-                    tracked: e.tracked,
-                    fresh: e.fresh,
-                });
+                points.push(Point::new(e, Some(rail.height_m(start_m + e.distance_m))));
             }
             while let Some(ev) = monitor.pop_event() {
                 events.push(ev);

@@ -7,6 +7,8 @@ use crate::evaluation::score::{
     comfort_score, compare_d1, sensor_fault_scores, suspension_score, track_score, ComfortRow,
     ComfortScore, SensorFaultScore, SuspensionScore, TrackScore, RECOVERY_HORIZON_S,
 };
+use crate::io::output::StreamedFile;
+use crate::measured::ride_csv::RideWriter;
 use crate::plant::drive::parse_stops;
 use crate::plant::faults::Fault;
 use crate::plant::speed::speed_from_kmh;
@@ -48,6 +50,9 @@ pub struct RideSpec {
     /// Wheelset 1's run, m (default: the track's length).
     pub distance: Option<f64>,
     pub rail: RailInterpolation,
+    /// Write the samples the monitor got as a ride file (`railmon analyse`'s
+    /// input) here.
+    pub export_ride: Option<PathBuf>,
 }
 
 /// `summary.json`.
@@ -245,7 +250,46 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         rail: args.rail,
     };
     let bar = crate::io::progress::Progress::with("monitor", 1000, progress);
-    let run = run(&scenario, |f| bar.at((f * 1000.0) as u64))?;
+    let mut export = match &args.export_ride {
+        Some(path) => {
+            let named = match &args.vehicle {
+                Some(v) => std::fs::canonicalize(v)
+                    .unwrap_or_else(|_| v.clone())
+                    .display()
+                    .to_string(),
+                None => vehicle.name.clone(),
+            };
+            let comment = format!(
+                "railmon monitor --export-ride: a SIMULATED ride ({} on {source} at {} km/h, sensor {}, seed {})",
+                vehicle.name, args.speed, args.sensor, args.seed
+            );
+            let writer = RideWriter::new(StreamedFile::create(path)?, fs, &named, &comment)
+                .map_err(|e| Failure::Other(format!("{}: cannot write: {e}", path.display())))?;
+            Some((writer, None))
+        }
+        None => None,
+    };
+    let run = run(
+        &scenario,
+        |f| bar.at((f * 1000.0) as u64),
+        |sample| {
+            if let Some((writer, error @ None)) = export.as_mut() {
+                let speed = (!sample.validity.speed_unknown).then_some(sample.speed_m_s);
+                if let Err(e) = writer.row(sample.time_s, sample.accel_m_s2, speed) {
+                    *error = Some(e);
+                }
+            }
+        },
+    )?;
+    if let (Some((writer, error)), Some(path)) = (export, &args.export_ride) {
+        if let Some(e) = error {
+            return Err(Failure::Other(format!(
+                "{}: cannot write: {e}",
+                path.display()
+            )));
+        }
+        writer.into_inner().commit()?;
+    }
     drop(bar);
     let d1 = compare_d1(&run, &config.track);
     let track_d1 = track_score(&d1, &sensor_faults);

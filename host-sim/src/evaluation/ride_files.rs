@@ -1,6 +1,6 @@
 //! A monitored ride's files and its summary table.
 
-use super::closed_loop::RunOutput;
+use super::closed_loop::Point;
 use super::ride::MonitorOutput;
 use super::ride::MonitorSummary;
 use super::score::ComfortRow;
@@ -59,7 +59,7 @@ pub fn event_json(e: &Event, start_m: f64) -> serde_json::Value {
 /// A stretch of the ride's estimates the track analysis took, between two
 /// restarts of the estimate or slow stretches.
 pub struct Segment {
-    /// Its points, indices into [`RunOutput::points`].
+    /// Its points, indices into the ride's points.
     pub points: std::ops::Range<usize>,
     /// What ended it: the reason of the reset that restarted the estimate
     /// (`speed_range`, `diverged`, `blind`, `sensor_fault`, …), `slow`
@@ -68,10 +68,10 @@ pub struct Segment {
 }
 
 /// The ride's segments: runs of tracked points (measured, fast enough)
-/// with no restart of the estimate inside.
-pub fn segments(run: &RunOutput) -> Vec<Segment> {
+/// with no restart of the estimate inside; `events` say why each ended.
+pub fn segments(points: &[Point], events: &[Event]) -> Vec<Segment> {
     let reset_between = |t0: f64, t1: f64| {
-        run.events.iter().find_map(|e| match e.kind {
+        events.iter().find_map(|e| match e.kind {
             EventKind::FilterReset { reason } if e.time_s > t0 && e.time_s <= t1 => {
                 Some(reason.name())
             }
@@ -81,7 +81,7 @@ pub fn segments(run: &RunOutput) -> Vec<Segment> {
     // Tracked points' runs, then what lay between each and the next.
     let mut runs: Vec<std::ops::Range<usize>> = Vec::new();
     let mut start: Option<usize> = None;
-    for (i, p) in run.points.iter().enumerate() {
+    for (i, p) in points.iter().enumerate() {
         if let (true, Some(a)) = (p.fresh || !p.tracked, start) {
             runs.push(a..i);
             start = None;
@@ -91,9 +91,9 @@ pub fn segments(run: &RunOutput) -> Vec<Segment> {
         }
     }
     if let Some(a) = start {
-        runs.push(a..run.points.len());
+        runs.push(a..points.len());
     }
-    let time = |i: usize| run.points[i].time_s;
+    let time = |i: usize| points[i].time_s;
     (0..runs.len())
         .map(|k| {
             let ended_by = match runs.get(k + 1) {
@@ -110,12 +110,50 @@ pub fn segments(run: &RunOutput) -> Vec<Segment> {
         .collect()
 }
 
+/// segments.csv: each segment's start and end on the distance axis of
+/// `start_m + distance`, m, and what ended it.
+pub fn write_segments(
+    path: &Path,
+    points: &[Point],
+    segments: &[Segment],
+    start_m: f64,
+) -> Result<(), Failure> {
+    write_file(path, |w| {
+        writeln!(
+            w,
+            "# railmon: the estimate's segments, on the track's distance axis (m), and what ended each"
+        )?;
+        writeln!(w, "segment,start_m,end_m,ended_by")?;
+        for (k, seg) in segments.iter().enumerate() {
+            let (a, b) = (&points[seg.points.start], &points[seg.points.end - 1]);
+            writeln!(
+                w,
+                "{k},{},{},{}",
+                start_m + a.distance_m,
+                start_m + b.distance_m,
+                seg.ended_by
+            )?;
+        }
+        Ok(())
+    })
+}
+
+/// events.jsonl: one [`event_json`] line per event.
+pub fn write_events(path: &Path, events: &[Event], start_m: f64) -> Result<(), Failure> {
+    write_file(path, |w| {
+        for e in events {
+            writeln!(w, "{}", event_json(e, start_m))?;
+        }
+        Ok(())
+    })
+}
+
 pub fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
     create_dir(dir)?;
     let run = &out.run;
     // The estimate on the track file's own distance axis, where a segment
     // covers it.
-    let segments = segments(run);
+    let segments = segments(&run.points, &run.events);
     let est: Vec<(f64, f64, usize, bool)> = segments
         .iter()
         .enumerate()
@@ -171,33 +209,13 @@ pub fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
         }
         Ok(())
     })?;
-    write_file(&dir.join("segments.csv"), |w| {
-        writeln!(
-            w,
-            "# railmon monitor: the estimate's segments, on the track's distance axis (m), and what ended each"
-        )?;
-        writeln!(w, "segment,start_m,end_m,ended_by")?;
-        for (k, seg) in segments.iter().enumerate() {
-            let (a, b) = (
-                &run.points[seg.points.start],
-                &run.points[seg.points.end - 1],
-            );
-            writeln!(
-                w,
-                "{k},{},{},{}",
-                run.start_m + a.distance_m,
-                run.start_m + b.distance_m,
-                seg.ended_by
-            )?;
-        }
-        Ok(())
-    })?;
-    write_file(&dir.join("events.jsonl"), |w| {
-        for e in &run.events {
-            writeln!(w, "{}", event_json(e, run.start_m))?;
-        }
-        Ok(())
-    })?;
+    write_segments(
+        &dir.join("segments.csv"),
+        &run.points,
+        &segments,
+        run.start_m,
+    )?;
+    write_events(&dir.join("events.jsonl"), &run.events, run.start_m)?;
     write_file(&dir.join("comfort.csv"), |w| {
         writeln!(w, "# Wb and Wk weighted r.m.s. of carbody floor vertical acceleration over each interval, m/s^2")?;
         writeln!(

@@ -217,9 +217,8 @@ fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f
         e_buf.clear();
         t_buf.clear();
         est.push_with(p.time_s, p.speed_m_s, p.rail_est_m, |d| e_buf.push(*d));
-        tru.push_with(p.time_s, p.speed_m_s, p.rail_true_m as f32, |d| {
-            t_buf.push(*d)
-        });
+        let truth = p.rail_true_m.unwrap_or(f64::NAN) as f32;
+        tru.push_with(p.time_s, p.speed_m_s, truth, |d| t_buf.push(*d));
         for (e, t) in e_buf.iter().zip(&t_buf) {
             pairs.push(D1Pair {
                 grid_m: e.grid_m,

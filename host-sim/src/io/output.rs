@@ -12,24 +12,61 @@ pub fn write_file(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), Failure> {
-    let fail = |e: io::Error| Failure::Other(format!("{}: cannot write: {e}", path.display()));
-    let mut tmp = temp_beside(path, ".tmp").map_err(fail)?;
-    let _registered = super::output_set::staged(tmp.path()); // removed on Ctrl-C
-    {
-        let mut out = BufWriter::new(tmp.as_file_mut());
-        write(&mut out).map_err(fail)?;
-        out.flush().map_err(fail)?;
+    let mut file = StreamedFile::create(path)?;
+    write(file.writer())
+        .map_err(|e| Failure::Other(format!("{}: cannot write: {e}", path.display())))?;
+    file.commit()
+}
+
+/// A file written as a run goes (a stream too long to hold), atomically:
+/// into a temporary file beside `path`, renamed over it by
+/// [`StreamedFile::commit`]; dropped uncommitted, it leaves nothing.
+pub struct StreamedFile {
+    path: std::path::PathBuf,
+    out: BufWriter<tempfile::NamedTempFile>,
+    _registered: super::output_set::Staged,
+}
+
+impl Write for StreamedFile {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.out.write(buf)
     }
-    // Temporary files are private; the result is an ordinary file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let mode = std::fs::Permissions::from_mode(0o644);
-        tmp.as_file().set_permissions(mode).map_err(fail)?;
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
     }
-    tmp.as_file().sync_all().map_err(fail)?;
-    tmp.persist(path).map_err(|e| fail(e.error))?;
-    Ok(())
+}
+
+impl StreamedFile {
+    pub fn create(path: &Path) -> Result<Self, Failure> {
+        let tmp = temp_beside(path, ".tmp")
+            .map_err(|e| Failure::Other(format!("{}: cannot write: {e}", path.display())))?;
+        Ok(Self {
+            path: path.to_owned(),
+            _registered: super::output_set::staged(tmp.path()),
+            out: BufWriter::new(tmp),
+        })
+    }
+
+    pub fn writer(&mut self) -> &mut BufWriter<tempfile::NamedTempFile> {
+        &mut self.out
+    }
+
+    /// Flushes, syncs and renames the file into place.
+    pub fn commit(self) -> Result<(), Failure> {
+        let fail =
+            |e: io::Error| Failure::Other(format!("{}: cannot write: {e}", self.path.display()));
+        let tmp = self.out.into_inner().map_err(|e| fail(e.into_error()))?;
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = std::fs::Permissions::from_mode(0o644);
+            tmp.as_file().set_permissions(mode).map_err(fail)?;
+        }
+        tmp.as_file().sync_all().map_err(fail)?;
+        tmp.persist(&self.path).map_err(|e| fail(e.error))?;
+        Ok(())
+    }
 }
 
 /// A new temporary file in `path`'s directory, named `.NAME.` + random +

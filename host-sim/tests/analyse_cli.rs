@@ -1,0 +1,255 @@
+//! `railmon analyse` end to end: a simulated ride exported as a ride file
+//! and analysed gives the simulated run's own events and sections; bad
+//! rides are refused with their file, line and column; a corrupt tail is
+//! analysed up to it; one bad ride of several stops none of the others.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn railmon(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_railmon"))
+        .args(args)
+        .output()
+        .expect("railmon runs")
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn refused(o: &Output, what: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(what), "{what:?} not in {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn events(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            // The simulated run's position on its track file; the analysed
+            // ride has only its own distance.
+            v.as_object_mut().unwrap().remove("track_position_m");
+            v
+        })
+        .collect()
+}
+
+/// A simulated ride with stops and a lost half second, exported.
+fn exported(dir: &Path) -> std::path::PathBuf {
+    let ride = dir.join("ride.csv");
+    ok(&railmon(&[
+        "monitor",
+        "--synthetic",
+        "fra:5,track_length=700,seed=3",
+        "--speed",
+        "40",
+        "--stops",
+        "300:10",
+        "--sensor-fault",
+        "missing@12+0.5",
+        "--export-ride",
+        ride.to_str().unwrap(),
+        "--out",
+        dir.join("m").to_str().unwrap(),
+    ]));
+    ride
+}
+
+#[test]
+fn an_exported_ride_analysed_gives_the_simulated_runs_events_and_sections() {
+    let dir = tempfile::tempdir().unwrap();
+    let ride = exported(dir.path());
+    let a = dir.path().join("a");
+    ok(&railmon(&[
+        "analyse",
+        ride.to_str().unwrap(),
+        "--out",
+        a.to_str().unwrap(),
+    ]));
+    let (sim, meas) = (
+        events(&dir.path().join("m/events.jsonl")),
+        events(&a.join("events.jsonl")),
+    );
+    let kinds = |v: &[serde_json::Value], k: &str| v.iter().filter(|e| e["kind"] == k).count();
+    assert!(kinds(&sim, "section") >= 20, "{sim:?}");
+    assert!(
+        kinds(&sim, "filter_reset") >= 3,
+        "a reset per stop and the gap"
+    );
+    assert_eq!(sim, meas);
+    let segments = |p: &Path| {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(str::to_owned)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(
+        segments(&dir.path().join("m/segments.csv")),
+        segments(&a.join("segments.csv"))
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(a.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["gaps"]["count"], 1);
+    assert_eq!(s["gaps"]["samples_missing"], 500);
+    assert_eq!(s["vehicle"], "aalrt");
+    assert!(s["stopped"].is_null());
+    for f in [
+        "estimated_profile.csv",
+        "sections.csv",
+        "comfort.csv",
+        "analyse.png",
+    ] {
+        assert!(a.join(f).is_file(), "{f}");
+    }
+}
+
+/// The header of a ride file at 1 kHz for the AALRT car.
+const HEAD: &str =
+    "# sample_rate_hz: 1000\n# vehicle: aalrt\ntime_s,ax_m_s2,ay_m_s2,az_m_s2,speed_km_h\n";
+
+/// `seconds` of a tram at 40 km/h on smooth track at `hz`, in `unit` of
+/// m/s² (1/9.80665 for g).
+fn still_ride(seconds: f64, hz: f64, unit: f64) -> String {
+    let mut s = String::new();
+    let n = (seconds * hz) as usize;
+    // Sensor noise of about 0.01 m/s² (xorshift; the same every run).
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut noise = || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64 * 0.02 - 0.01
+    };
+    for i in 0..n {
+        let t = i as f64 / hz;
+        let w = 2.0 * std::f64::consts::PI * t;
+        let x = (0.01 + noise()) * unit;
+        let y = (0.02 * (w * 1.3).sin() + noise()) * unit;
+        let z = (9.80665 + 0.05 * (w * 7.0).sin() + noise()) * unit;
+        s += &format!("{t},{x},{y},{z},40\n");
+    }
+    s
+}
+
+#[test]
+fn bad_rides_are_refused_naming_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = still_ride(12.0, 1000.0, 1.0);
+    let lines: Vec<&str> = good.lines().collect();
+    let swapped = format!("{HEAD}{}\n{}\n{}\n", lines[0], lines[2], lines[1]);
+    let duplicated = format!("{HEAD}{}\n{}\n{}\n", lines[0], lines[1], lines[1]);
+    let nan = format!("{HEAD}{}\n0.001,NaN,0,9.8,40\n{}\n", lines[0], lines[2]);
+    for (text, want) in [
+        (swapped, "r.csv:6: time_s: 0.001 s is before line 5's 0.002 s"),
+        (duplicated, "r.csv:6: time_s: 0.001 s again (line 5): a duplicated row"),
+        (nan, "r.csv:5: ax_m_s2: 'NaN' is not a finite number"),
+        ("time_s,ax,ay,az,speed_km_h\n".into(), "r.csv:1: unknown column 'ax' (units are part of the names"),
+        ("time_s,ax_m_s2,ay_m_s2,az_m_s2\n".into(), "r.csv:1: no 'speed_km_h' column"),
+        (
+            format!("{HEAD}{}", still_ride(3.0, 1000.0, 1.0 / 9.80665)),
+            "r.csv:3: az_m_s2: averages 1.000 m/s² over the first second where the vertical axis reads gravity, 9.80665 m/s² (values in g?",
+        ),
+        (
+            format!("# sample_rate_hz: 100\n# vehicle: aalrt\ntime_s,ax_m_s2,ay_m_s2,az_m_s2,speed_km_h\n{}", still_ride(3.0, 100.0, 1.0)),
+            "r.csv:3: sample_rate_hz: 100 Hz is outside the accepted 200 to 4000 Hz",
+        ),
+        (
+            format!("{HEAD}{}", still_ride(3.0, 500.0, 1.0)),
+            "r.csv:3: sample_rate_hz: 1000 Hz stated, but the time stamps are 500.000 Hz apart",
+        ),
+        (
+            format!("time_s,ax_m_s2,ay_m_s2,az_m_s2,speed_km_h\n{}", still_ride(3.0, 1000.0, 1.0)),
+            "r.csv: vehicle: no '# vehicle:' line",
+        ),
+    ] {
+        let ride = dir.path().join("r.csv");
+        std::fs::write(&ride, &text).unwrap();
+        let out = dir.path().join("out");
+        refused(&railmon(&["analyse", ride.to_str().unwrap(), "--out", out.to_str().unwrap()]), want);
+        assert!(!out.exists(), "nothing written for {want}");
+    }
+}
+
+#[test]
+fn a_corrupt_tail_is_analysed_up_to_it_and_one_bad_ride_stops_no_other() {
+    let dir = tempfile::tempdir().unwrap();
+    let rides = dir.path().join("rides");
+    std::fs::create_dir(&rides).unwrap();
+    let good = format!("{HEAD}{}", still_ride(12.0, 1000.0, 1.0));
+    std::fs::write(rides.join("a.csv"), &good).unwrap();
+    // Writing stopped mid-row, then garbage (a power loss).
+    std::fs::write(
+        rides.join("b.csv"),
+        format!("{good}12.0,0.01,0.0,9.8\n\0\0\0\0"),
+    )
+    .unwrap();
+    std::fs::write(rides.join("c.csv"), "time_s,nonsense\n").unwrap();
+    let out = dir.path().join("out");
+    let o = railmon(&[
+        "analyse",
+        rides.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("b.csv: analysed up to line 12004, where the rows end"),
+        "{err}"
+    );
+    assert!(err.contains("c.csv:1: unknown column 'nonsense'"), "{err}");
+    assert!(err.contains("1 of 3 rides could not be analysed"), "{err}");
+    let summary = |name: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(name).join("summary.json")).unwrap())
+            .unwrap()
+    };
+    let (a, b) = (summary("a"), summary("b"));
+    assert_eq!(a["samples"], 12_000);
+    assert_eq!(b["samples"], 12_000);
+    assert_eq!(b["stopped"]["line"], 12004);
+    assert!(!out.join("c").exists());
+}
+
+#[test]
+fn any_rate_the_monitor_takes_is_analysed_at_its_own_rate() {
+    let dir = tempfile::tempdir().unwrap();
+    for hz in [200.0, 4000.0] {
+        let ride = dir.path().join(format!("r{hz}.csv"));
+        // No stated rate: found from the time stamps.
+        std::fs::write(
+            &ride,
+            format!(
+                "# vehicle: aalrt\ntime_s,ax_m_s2,ay_m_s2,az_m_s2,speed_km_h\n{}",
+                still_ride(10.0, hz, 1.0)
+            ),
+        )
+        .unwrap();
+        let out = dir.path().join(format!("o{hz}"));
+        let o = railmon(&[
+            "analyse",
+            ride.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+        ok(&o);
+        let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(
+            (s["sample_rate_hz"].as_f64().unwrap() / hz - 1.0).abs() < 1e-9,
+            "{s}"
+        );
+        assert_eq!(s["samples"], (10.0 * hz) as u64);
+        // 40 km/h for 10 s, by the monitor's odometry.
+        assert!(
+            (s["distance_m"].as_f64().unwrap() - 111.1).abs() < 1.0,
+            "{s}"
+        );
+        assert!(s["comfort"].as_array().unwrap().len() == 3, "{s}");
+    }
+}
