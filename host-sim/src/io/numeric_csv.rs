@@ -49,6 +49,8 @@ pub fn parse(
     let err =
         |line: Option<usize>, key: Option<&str>, why: String| InputError::new(path, line, key, why);
     let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes); // UTF-8 BOM
+    let normalised = lone_cr_as_newline(bytes);
+    let bytes: &[u8] = &normalised;
     let metadata = metadata_of(bytes);
     let lines = LineIndex::new(bytes);
     let mut rdr = csv::ReaderBuilder::new()
@@ -185,6 +187,24 @@ pub fn check_increasing(
     Ok(())
 }
 
+/// `bytes` with each lone `\r` (a line end of its own) made `\n`, so that
+/// the csv crate, which ends a comment only at `\n`, ends it there too (a
+/// comment ended by a lone `\r` took the next line with it: a header or a
+/// row lost unseen). Same length: byte offsets and line numbers stay.
+fn lone_cr_as_newline(bytes: &[u8]) -> std::borrow::Cow<'_, [u8]> {
+    let lone = |i: usize| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n');
+    if !(0..bytes.len()).any(lone) {
+        return std::borrow::Cow::Borrowed(bytes);
+    }
+    let mut out = bytes.to_vec();
+    for (i, b) in out.iter_mut().enumerate() {
+        if lone(i) {
+            *b = b'\n';
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 fn metadata_of(bytes: &[u8]) -> Vec<(String, String)> {
     let text = String::from_utf8_lossy(bytes);
     text.lines()
@@ -278,4 +298,35 @@ fn csv_error(path: &Path, lines: &LineIndex<'_>, e: csv::Error) -> InputError {
         _ => format!("not valid CSV: {e}"),
     };
     InputError::new(path, line, None, why)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const COLUMNS: [&str; 2] = ["distance_m", "vertical_m"];
+
+    fn parse_text(text: &str) -> Result<NumericTable, InputError> {
+        parse(Path::new("t.csv"), text.as_bytes(), &COLUMNS, &COLUMNS)
+    }
+
+    /// A comment ended by a lone CR ends there, as a line does: it hid the
+    /// next line, a header or a row, which was lost unseen (the csv crate
+    /// ends a comment at `\n` only). Found by the fuzz targets
+    /// (tests/fuzz_parsers.rs).
+    #[test]
+    fn a_comment_ended_by_a_lone_cr_hides_no_line() {
+        let t = parse_text("distance_m,vertical_m\n0,0\n# a note\r5,0.001\n10,0\n").unwrap();
+        assert_eq!(t.column(0), [0.0, 5.0, 10.0]);
+        assert_eq!(t.lines, [2, 4, 5]);
+        let t = parse_text("# spacing: 5 m\rdistance_m,vertical_m\r0,0\r5,x\r");
+        let e = t.unwrap_err();
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(4), Some("vertical_m")),
+            "{e}"
+        );
+        let t = parse_text("# spacing: 5 m\rdistance_m,vertical_m\r0,0\r").unwrap();
+        assert_eq!(t.metadata, [("spacing".to_owned(), "5 m".to_owned())]);
+    }
 }
