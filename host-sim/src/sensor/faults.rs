@@ -107,6 +107,13 @@ impl InjectedFault {
         if duration_s <= 0.0 {
             return Err(bad("duration must be positive".into()));
         }
+        // A duration below the start's precision (3 s + 1e-300 s is 3 s)
+        // makes a fault of no time at all, which no sample meets.
+        if start_s + duration_s <= start_s {
+            return Err(bad(format!(
+                "duration {duration_s} s is lost in the start time {start_s} s: the fault would last no time"
+            )));
+        }
         Ok(Self {
             kind,
             start_s,
@@ -169,5 +176,23 @@ impl<'a> Injector<'a> {
             self.stuck = None;
         }
         deliver
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sensor fault whose duration is lost in its start (3 + 2.5e-323 is
+    /// 3) lasts no time and is refused: it was injected into no sample and
+    /// scored "not detected", exit 0. Found by the fuzz targets
+    /// (tests/fuzz_parsers.rs).
+    #[test]
+    fn a_sensor_fault_that_lasts_no_time_is_refused() {
+        let e = InjectedFault::parse("stuck@3+2.5e-323").unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("--sensor-fault"));
+        assert!(e.to_string().contains("lost in the start"), "{e}");
+        let f = InjectedFault::parse("stuck@0+2.5e-323").unwrap();
+        assert!(f.active(0.0));
     }
 }
