@@ -253,3 +253,35 @@ fn any_rate_the_monitor_takes_is_analysed_at_its_own_rate() {
         assert!(s["comfort"].as_array().unwrap().len() == 3, "{s}");
     }
 }
+
+/// A board recording analysed gives what the board's loop reports of it
+/// (`railmon replay`): every event the board sent is among the analysis's,
+/// at the same time and place; the analysis also reports what the board
+/// holds at the end of its recording (the zero-phase sections' lookahead).
+#[test]
+fn a_board_recording_analysed_gives_what_the_board_reports() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = concat!(env!("CARGO_MANIFEST_DIR"), "/../firmware/recordings/aalrt-40kmh.rmrec");
+    let frames = dir.path().join("f.bin");
+    ok(&railmon(&["replay", rec, "--frames", frames.to_str().unwrap()]));
+    let decoded = railmon(&["decode", frames.to_str().unwrap()]);
+    ok(&decoded);
+    let board: Vec<serde_json::Value> = String::from_utf8(decoded.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .filter(|v: &serde_json::Value| v["kind"] != "status")
+        .collect();
+    let out = dir.path().join("a");
+    ok(&railmon(&["analyse", rec, "--out", out.to_str().unwrap()]));
+    let analysed = events(&out.join("events.jsonl"));
+    assert!(board.len() >= 4, "{board:?}");
+    for b in &board {
+        assert!(
+            analysed.iter().any(|a| a["kind"] == b["kind"]
+                && a["time_s"] == b["time_s"]
+                && a["distance_m"] == b["distance_m"]),
+            "the board's {b} is not among the analysis's events"
+        );
+    }
+}

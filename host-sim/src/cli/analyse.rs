@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 #[derive(Args, Debug, Clone)]
 pub struct AnalyseArgs {
     /// Ride files (CSV: time_s,ax_m_s2,ay_m_s2,az_m_s2,speed_km_h; see
-    /// docs/measured-rides.md), or folders of them (their *.csv files).
+    /// docs/measured-rides.md) or board recordings (.rmrec), or folders of
+    /// them.
     #[arg(required = true, value_name = "RIDE")]
     pub rides: Vec<PathBuf>,
     /// Write the files here (one ride), or in a folder per ride named after
@@ -41,7 +42,9 @@ fn ride_files(args: &AnalyseArgs) -> Result<Vec<PathBuf>, InputError> {
             let mut inside: Vec<PathBuf> = entries
                 .filter_map(Result::ok)
                 .map(|e| e.path())
-                .filter(|f| f.is_file() && f.extension().is_some_and(|x| x == "csv"))
+                .filter(|f| {
+                    f.is_file() && f.extension().is_some_and(|x| x == "csv" || x == "rmrec")
+                })
                 .collect();
             if inside.is_empty() {
                 return Err(InputError::new(

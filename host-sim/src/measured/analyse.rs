@@ -84,6 +84,9 @@ pub fn analyse(
     vehicle: &VehicleOption,
     progress: bool,
 ) -> Result<AnalysedRide, Failure> {
+    if path.extension().is_some_and(|x| x == "rmrec") {
+        return analyse_recording(path, vehicle, progress);
+    }
     let mut reader = RideReader::open(path)?;
     let vehicle = choose_vehicle(path, &reader, vehicle)?;
     // The first rows, for the rate when the file does not state it.
@@ -110,20 +113,7 @@ pub fn analyse(
     let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
     // About 40 bytes a row: the bar counts rows.
     let bar = Progress::with("analyse", size / 40, progress && size > 8_000_000);
-    let mut run = Run {
-        monitor: &mut monitor,
-        period: 1.0 / fs,
-        points: Vec::new(),
-        events: Vec::new(),
-        samples: 0,
-        first: None,
-        last: None,
-        gaps: Gaps::default(),
-        speed_m_s: 0.0,
-        speed_unknown: 0,
-        gravity: (0.0, 0),
-        header_line: reader.meta.header_line,
-    };
+    let mut run = Run::new(&mut monitor, fs, reader.meta.header_line);
     let mut stopped = None;
     for row in head {
         run.push(path, &row)?;
@@ -155,31 +145,52 @@ pub fn analyse(
         }
     }
     drop(bar);
-    run.check_gravity(path)?;
-    let Some(last) = run.last else {
-        return Err(InputError::new(path, None, None, "no rows of data").into());
-    };
-    run.monitor.finish(last);
-    run.drain();
-    let counters = run.monitor.counters();
-    let suspension_scored_m = run.monitor.suspension_scored_m();
-    Ok(AnalysedRide {
-        path: path.to_owned(),
-        vehicle: vehicle.name.clone(),
-        sample_rate_hz: fs,
-        observer_rate_hz: design.observer_rate_hz,
-        metadata: reader.meta.metadata.clone(),
-        points: run.points,
-        events: run.events,
-        samples: run.samples,
-        first_time_s: run.first.unwrap_or(last),
-        last_time_s: last,
-        gaps: run.gaps,
-        speed_unknown_samples: run.speed_unknown,
+    run.finish(
+        path,
+        &vehicle.name,
+        design.observer_rate_hz,
+        reader.meta.metadata.clone(),
         stopped,
-        counters,
-        suspension_scored_m,
-    })
+    )
+}
+
+/// Analyses a board recording (`railmon record`, `.rmrec`): its samples as
+/// the board's driver gave them, through the board's own monitor design
+/// (or one for `vehicle`, if given), as `railmon replay` runs them.
+fn analyse_recording(
+    path: &Path,
+    vehicle: &VehicleOption,
+    progress: bool,
+) -> Result<AnalysedRide, Failure> {
+    use railmon_firmware::board::config as board;
+    use railmon_firmware::replay::recording::Recording;
+    let bytes = std::fs::read(path)
+        .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
+    let recording =
+        Recording::parse(&bytes).map_err(|e| InputError::new(path, None, None, e.to_string()))?;
+    let header = *recording.header();
+    board::check_recording(&header)
+        .map_err(|e| InputError::new(path, None, Some("header"), e.to_string()))?;
+    let mut config = board::monitor_config();
+    let mut name = railmon_core::vehicle::presets::AALRT.name.to_owned();
+    if vehicle.preset.is_some() || vehicle.vehicle.is_some() {
+        let v = Vehicle::choose(vehicle.preset.as_deref(), vehicle.vehicle.as_ref())?;
+        config.params = v.params;
+        name = v.name;
+    }
+    let design = MonitorDesign::new(&config)
+        .map_err(|e| Failure::Other(format!("{}: the monitor's design: {e}", path.display())))?;
+    let mut monitor =
+        Monitor::new(&design).map_err(|e| Failure::Other(format!("the monitor: {e}")))?;
+    let bar = Progress::with("analyse", u64::from(recording.len()), progress);
+    let mut run = Run::new(&mut monitor, config.sample_rate_hz, 0);
+    for (i, record) in recording.iter().enumerate() {
+        run.push_sample(path, i + 1, &record.sample(&header))?;
+        bar.at(i as u64);
+    }
+    drop(bar);
+    let metadata = vec![("recording_seed".to_owned(), header.seed.to_string())];
+    run.finish(path, &name, design.observer_rate_hz, metadata, None)
 }
 
 fn choose_vehicle(
@@ -274,9 +285,80 @@ struct Run<'m, 'd> {
     header_line: usize,
 }
 
-impl Run<'_, '_> {
+impl<'m, 'd> Run<'m, 'd> {
+    fn new(monitor: &'m mut Monitor<'d>, sample_rate_hz: f64, header_line: usize) -> Self {
+        Self {
+            monitor,
+            period: 1.0 / sample_rate_hz,
+            points: Vec::new(),
+            events: Vec::new(),
+            samples: 0,
+            first: None,
+            last: None,
+            gaps: Gaps::default(),
+            speed_m_s: 0.0,
+            speed_unknown: 0,
+            gravity: (0.0, 0),
+            header_line,
+        }
+    }
+
+    /// The end of the ride: the monitor finishes (the zero-phase D1 held
+    /// for its lookahead is reported).
+    fn finish(
+        mut self,
+        path: &Path,
+        vehicle: &str,
+        observer_rate_hz: f64,
+        metadata: Vec<(String, String)>,
+        stopped: Option<Stopped>,
+    ) -> Result<AnalysedRide, Failure> {
+        self.check_gravity(path)?;
+        let Some(last) = self.last else {
+            return Err(InputError::new(path, None, None, "no rows of data").into());
+        };
+        self.monitor.finish(last);
+        self.drain();
+        Ok(AnalysedRide {
+            path: path.to_owned(),
+            vehicle: vehicle.to_owned(),
+            sample_rate_hz: 1.0 / self.period,
+            observer_rate_hz,
+            metadata,
+            counters: self.monitor.counters(),
+            suspension_scored_m: self.monitor.suspension_scored_m(),
+            points: self.points,
+            events: self.events,
+            samples: self.samples,
+            first_time_s: self.first.unwrap_or(last),
+            last_time_s: last,
+            gaps: self.gaps,
+            speed_unknown_samples: self.speed_unknown,
+            stopped,
+        })
+    }
+
+    /// A row of a ride file: the speed held where it is unknown.
     fn push(&mut self, path: &Path, row: &Row) -> Result<(), Failure> {
-        let t = row.time_s;
+        if let Some(v) = row.speed_km_h {
+            self.speed_m_s = (v / 3.6) as f32;
+        }
+        let sample = Sample {
+            time_s: row.time_s,
+            accel_m_s2: row.accel_m_s2,
+            speed_m_s: self.speed_m_s,
+            validity: Validity {
+                speed_unknown: row.speed_km_h.is_none(),
+                ..Validity::OK
+            },
+        };
+        self.push_sample(path, row.line, &sample)
+    }
+
+    /// One sample (from `line`, or a recording's record number), after the
+    /// board's timer has ticked through any gap before it.
+    fn push_sample(&mut self, path: &Path, line: usize, sample: &Sample) -> Result<(), Failure> {
+        let t = sample.time_s;
         self.first.get_or_insert(t);
         if let Some(prev) = self.last {
             let dt = t - prev;
@@ -295,33 +377,22 @@ impl Run<'_, '_> {
                 g.samples_missing += missing;
                 g.longest_s = g.longest_s.max(dt);
                 if g.first.len() < 10 {
-                    g.first.push((row.line, prev, dt));
+                    g.first.push((line, prev, dt));
                 }
             }
         }
         self.last = Some(t);
-        if let Some(v) = row.speed_km_h {
-            self.speed_m_s = (v / 3.6) as f32;
-        } else {
+        if sample.validity.speed_unknown {
             self.speed_unknown += 1;
         }
         if t - self.first.unwrap_or(t) < 1.0 {
-            self.gravity.0 += f64::from(row.accel_m_s2[2]);
+            self.gravity.0 += f64::from(sample.accel_m_s2[2]);
             self.gravity.1 += 1;
         } else {
             self.check_gravity(path)?;
         }
-        let sample = Sample {
-            time_s: t,
-            accel_m_s2: row.accel_m_s2,
-            speed_m_s: self.speed_m_s,
-            validity: Validity {
-                speed_unknown: row.speed_km_h.is_none(),
-                ..Validity::OK
-            },
-        };
         self.samples += 1;
-        if self.monitor.push(&sample).estimated {
+        if self.monitor.push(sample).estimated {
             self.points.push(Point::new(self.monitor.estimate(), None));
         }
         self.drain();
