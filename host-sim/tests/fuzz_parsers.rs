@@ -25,12 +25,14 @@ use railmon_core::vehicle::presets::AALRT;
 use railmon_firmware::adxl355::{Adxl355, SelfTestConfig};
 use railmon_firmware::board::config as board_config;
 use railmon_firmware::board::run::{NoWatchdog, Reporter, SensorLoop};
+use railmon_firmware::links::speed::SerialSpeed;
 use railmon_firmware::replay::args::parse_fault;
 use railmon_firmware::replay::recording::{Header, Recording, HEADER_LEN};
 use railmon_firmware::replay::spi::{Fault as ReplayFault, NoDelay, ReplaySpi, ReplayStamps};
 use railmon_sim::comfort::analyse;
 use railmon_sim::comfort::file::AccelerationRecord;
 use railmon_sim::error::{Failure, InputError};
+use railmon_sim::measured::ride_csv::RideReader;
 use railmon_sim::plant::drive::{parse_stops, Drive};
 use railmon_sim::plant::faults::Fault;
 use railmon_sim::plant::speed::Speed;
@@ -815,6 +817,145 @@ fn check_frames(m: Mutant) -> bool {
 }
 
 // ---------------------------------------------------------------------------
+// Measured ride files (`railmon analyse`), read line by line.
+
+const RIDE_TOKENS: &[&str] = &[
+    "time_s",
+    "ax_m_s2",
+    "speed_km_h",
+    "lat_deg",
+    "lon_deg",
+    "# sample_rate_hz: ",
+    "# mounting: ",
+    "-z,+z,+z",
+    "# vehicle: ",
+    "# sensor: ",
+    ",,",
+    "151",
+];
+
+fn check_ride(m: Mutant) -> bool {
+    let len = m.bytes.len();
+    bounded(len, move || {
+        let path = Path::new("fuzz/ride.csv");
+        let lines = line_count(&m.bytes);
+        let input = Box::new(std::io::Cursor::new(m.bytes.clone()));
+        let mut reader = match RideReader::new(path, input) {
+            Ok(r) => r,
+            Err(e) => {
+                refused_at_its_line(&e, path, Some(lines));
+                return false;
+            }
+        };
+        let mut last: Option<f64> = None;
+        loop {
+            match reader.next_row() {
+                Ok(None) => return true,
+                Ok(Some(row)) => {
+                    assert!(row.line <= lines, "{row:?}");
+                    assert!(row.time_s.is_finite(), "{row:?}");
+                    assert!(
+                        last.is_none_or(|t| row.time_s > t),
+                        "{row:?} after {last:?}"
+                    );
+                    last = Some(row.time_s);
+                    assert!(row.accel_m_s2.iter().all(|a| a.abs() <= 1e4), "{row:?}");
+                    assert!(
+                        row.speed_km_h.is_none_or(|v| (0.0..=150.0).contains(&v)),
+                        "{row:?}"
+                    );
+                }
+                Err(e) => {
+                    refused_at_its_line(&e.error, path, Some(lines));
+                    if e.malformed {
+                        // What `railmon analyse` asks next of a file cut short.
+                        if let Err(e) = reader.rest_is_corrupt() {
+                            refused_at_its_line(&e, path, Some(lines));
+                        }
+                    }
+                    return false;
+                }
+            }
+        }
+    })
+}
+
+// ---------------------------------------------------------------------------
+// The TCMS speed message on the board's serial line.
+
+/// What a line (`$` to its `\n`, excluded) means by the documented format:
+/// `$RMSPD,<speed>,<A|V>*<hex hex>`, an optional `\r`, the speed 1 to 3
+/// digits and optionally `.` and 1 to 3 more, the checksum the XOR between
+/// `$` and `*`, at most 32 bytes with the `\n`, at most 100 m/s.
+fn speed_line_oracle(line: &[u8]) -> Option<(u32, bool)> {
+    if line.len() + 1 > 32 {
+        return None; // `$` to `\n`, the `\r` and the `\n` counted
+    }
+    let line = line.strip_suffix(b"\r").unwrap_or(line);
+    let body = line.strip_prefix(b"$")?;
+    let (body, sum) = (
+        body.get(..body.len().checked_sub(3)?)?,
+        &body[body.len() - 3..],
+    );
+    let hex = std::str::from_utf8(sum.strip_prefix(b"*")?).ok()?;
+    if !hex.bytes().all(|b| b.is_ascii_hexdigit())
+        || u8::from_str_radix(hex, 16).ok()? != body.iter().fold(0, |a, b| a ^ b)
+    {
+        return None;
+    }
+    let text = std::str::from_utf8(body.strip_prefix(b"RMSPD,")?).ok()?;
+    let (speed, status) = text.split_once(',')?;
+    let valid = match status {
+        "A" => true,
+        "V" => false,
+        _ => return None,
+    };
+    let (whole, frac) = speed.split_once('.').unwrap_or((speed, "0"));
+    let digits = |s: &str, n: std::ops::RangeInclusive<usize>| {
+        n.contains(&s.len()) && s.bytes().all(|b| b.is_ascii_digit())
+    };
+    if !digits(whole, 1..=3) || !digits(frac, 1..=3) {
+        return None;
+    }
+    let mm_s = whole.parse::<u32>().ok()? * 1000 + format!("{frac:0<3}").parse::<u32>().ok()?;
+    (mm_s <= 100_000).then_some((mm_s, valid))
+}
+
+fn check_speed_message(m: Mutant) -> bool {
+    let len = m.bytes.len();
+    bounded(len, move || {
+        let mut parser = SerialSpeed::new(500);
+        let mut good = 0;
+        for (i, &b) in m.bytes.iter().enumerate() {
+            let Some(result) = parser.push(b, i as u64) else {
+                continue;
+            };
+            // The line this `\n` ends: from the last `$` before it.
+            let start = m.bytes[..i]
+                .iter()
+                .rposition(|&c| c == b'$')
+                .expect("a line starts at $");
+            let expected = speed_line_oracle(&m.bytes[start..i]);
+            let got = result.as_ref().ok().map(|msg| (msg.speed_mm_s, msg.valid));
+            assert_eq!(
+                got,
+                expected,
+                "line {:?}: {result:?}",
+                m.bytes[start..i].escape_ascii().to_string()
+            );
+            if let Err(e) = result {
+                one_line(&e.to_string());
+            } else {
+                good += 1;
+            }
+        }
+        let stats = parser.stats();
+        assert_eq!(stats.good, good);
+        good > 0
+    })
+}
+
+// ---------------------------------------------------------------------------
 // The targets: one test each, named as the rule it checks, with its default
 // number of cases (`RAILMON_FUZZ_CASES` overrides them all).
 
@@ -886,10 +1027,41 @@ fuzz_targets! {
     /// the header and body decoding is reached.
     every_frame_mutation_with_a_good_crc_is_decoded_exactly_or_counted_as_bad:
         "frame-bodies", 1000, body_mutants(), check_frames;
+    /// Measured ride files: every row read is in order and in range, or the
+    /// first bad one is refused at its line (a file cut short asked no more
+    /// than its tail).
+    every_ride_file_mutation_is_read_or_refused_with_its_line:
+        "ride", 1000, mutants(corpus("ride"), RIDE_TOKENS), check_ride;
+    /// The TCMS speed message: a line's speed is believed exactly when the
+    /// line is one by the documented format, checksum and length.
+    every_speed_message_mutation_is_believed_only_as_documented:
+        "speed-message", 1500, mutants(corpus("speed-message"), SPEC_TOKENS), check_speed_message;
 }
 
 // ---------------------------------------------------------------------------
 // Findings, one test each.
+
+/// Reported, not fixed (measured/ride_csv.rs is another change's): a ride
+/// file is "read line by line, so memory does not grow with the file", but
+/// a line without its `\n` is read whole first: a 16 MiB one takes a
+/// 16 MiB buffer, a corrupt multi-GB file with no newline all of memory
+/// (a row is under 200 bytes; a cap of a few KiB would refuse it at its
+/// line).
+#[test]
+#[ignore = "reported: measured/ride_csv.rs reads a line whole, however long"]
+fn a_ride_line_longer_than_any_row_is_refused_before_it_fills_memory() {
+    let mut bytes = corpus("ride")[0].1.clone();
+    bytes.extend(std::iter::repeat_n(b'7', 16 << 20));
+    let (_, largest) = fuzz::largest_allocation(|| {
+        let mut r = RideReader::new(Path::new("r.csv"), Box::new(std::io::Cursor::new(bytes)))
+            .expect("the header");
+        while let Ok(Some(_)) = r.next_row() {}
+    });
+    assert!(
+        largest < 1 << 20,
+        "one allocation of {largest} bytes for a line"
+    );
+}
 
 /// The rows of an exported model a rerun reads: the corpus export with
 /// `file` replaced by `text`.
@@ -1045,6 +1217,8 @@ fn kept_crash_inputs_stay_fixed() {
         ("replay-fault", check_replay_fault),
         ("recording", check_recording),
         ("frames", check_frames),
+        ("ride", check_ride),
+        ("speed-message", check_speed_message),
     ]
     .map(|(t, c)| (t.to_owned(), c))
     .into();

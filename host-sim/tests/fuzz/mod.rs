@@ -78,6 +78,14 @@ unsafe impl GlobalAlloc for Tracking {
 #[global_allocator]
 static GLOBAL: Tracking = Tracking;
 
+/// `f`'s result and the largest single allocation it made on this thread.
+pub fn largest_allocation<T>(f: impl FnOnce() -> T) -> (T, usize) {
+    let before = LARGEST.with(|m| m.replace(0));
+    let out = f();
+    let largest = LARGEST.with(|m| m.replace(before.max(m.get())));
+    (out, largest)
+}
+
 /// Runs `f` on its own thread: a panic in it is resumed here (so proptest
 /// sees it and shrinks), a case that runs past [`CASE_LIMIT`] is a hang, and
 /// an allocation over [`allocation_bound`]`(input_len)` is unbounded.
