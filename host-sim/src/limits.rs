@@ -105,6 +105,13 @@ pub const DURATION_S: Range = Range::new(1e-3, 86_400.0, "s");
 pub const MIN_DT_S: f64 = 1e-6;
 /// The step between a track file's points.
 pub const TRACK_SPACING_M: Range = Range::new(1e-3, 100.0, "m");
+/// A wave of a synthetic track (corrugation's centimetres to the D3 band's
+/// 200 m, with margin), or a dip's or hump's length.
+pub const WAVELENGTH_M: Range = Range::new(0.01, 1000.0, "m");
+/// A synthetic sine's phase: one turn either way.
+pub const PHASE_RAD: Range = Range::new(-core::f64::consts::TAU, core::f64::consts::TAU, "rad");
+/// A jointed rail's length (12 to 120 m rolled, with margin).
+pub const RAIL_LENGTH_M: Range = Range::new(1.0, 200.0, "m");
 /// A track file's distances (chainage of a network), in magnitude.
 pub const MAX_TRACK_DISTANCE_M: f64 = 1e7;
 
@@ -114,6 +121,26 @@ pub const MAX_RUN_STEPS: f64 = 5e8;
 pub const MAX_RUN_MEMORY_BYTES: f64 = 4.0 * 1024.0 * 1024.0 * 1024.0;
 /// One output file's size, bytes.
 pub const MAX_OUTPUT_FILE_BYTES: f64 = 4.0e9;
+
+/// An input file railmon reads whole into memory, bytes.
+pub const MAX_INPUT_FILE_BYTES: u64 = 256 * 1024 * 1024;
+
+/// Refuses a file to be read whole that is over [`MAX_INPUT_FILE_BYTES`].
+pub fn check_input_file(path: &std::path::Path) -> Result<(), InputError> {
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_file() && m.len() > MAX_INPUT_FILE_BYTES => Err(InputError::new(
+            path,
+            None,
+            None,
+            format!(
+                "{:.0} MiB is over the {} MiB railmon reads into memory",
+                m.len() as f64 / 1024f64.powi(2),
+                MAX_INPUT_FILE_BYTES / 1024 / 1024
+            ),
+        )),
+        _ => Ok(()), // absent or not a file: the read says why
+    }
+}
 
 /// Refuses a run that would hold `bytes` in memory, blaming `option`.
 pub fn check_memory(option: &str, bytes: f64, what: &str) -> Result<(), InputError> {

@@ -1,6 +1,6 @@
 //! `railmon`: study the railcar, and prove the monitor, on a desktop.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use railmon_sim::cli;
 use std::process::ExitCode;
 
@@ -53,8 +53,24 @@ enum Command {
     Separability(cli::separability::SeparabilityArgs),
 }
 
+/// Every option's value may be negative (`--speed -40` is then refused by
+/// the option's own range, not read as an unknown `-4` flag).
+fn negative_numbers(cmd: clap::Command) -> clap::Command {
+    cmd.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    })
+    .mut_subcommands(negative_numbers)
+}
+
 fn main() -> ExitCode {
-    let cli = match Cli::try_parse() {
+    let parsed = negative_numbers(Cli::command())
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
             // One line, like every other railmon error: clap's first line,

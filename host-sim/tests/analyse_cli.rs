@@ -261,9 +261,17 @@ fn any_rate_the_monitor_takes_is_analysed_at_its_own_rate() {
 #[test]
 fn a_board_recording_analysed_gives_what_the_board_reports() {
     let dir = tempfile::tempdir().unwrap();
-    let rec = concat!(env!("CARGO_MANIFEST_DIR"), "/../firmware/recordings/aalrt-40kmh.rmrec");
+    let rec = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../firmware/recordings/aalrt-40kmh.rmrec"
+    );
     let frames = dir.path().join("f.bin");
-    ok(&railmon(&["replay", rec, "--frames", frames.to_str().unwrap()]));
+    ok(&railmon(&[
+        "replay",
+        rec,
+        "--frames",
+        frames.to_str().unwrap(),
+    ]));
     let decoded = railmon(&["decode", frames.to_str().unwrap()]);
     ok(&decoded);
     let board: Vec<serde_json::Value> = String::from_utf8(decoded.stdout)

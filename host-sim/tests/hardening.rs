@@ -448,7 +448,16 @@ fn a_swept_value_is_checked_as_the_options() {
 /// past it (it reported "back within tolerance never", exit 0).
 #[test]
 fn a_sensor_fault_too_late_to_score_is_refused() {
-    for fault in ["stuck@500", "stuck@10+1"] {
+    for (fault, why) in [
+        (
+            "stuck@500",
+            "stuck@500+1 starts after the ride, which ends at 27.0 s",
+        ),
+        (
+            "stuck@10+1",
+            "its recovery is watched for 25 s after its end",
+        ),
+    ] {
         refused(
             &railmon(&[
                 "monitor",
@@ -459,7 +468,7 @@ fn a_sensor_fault_too_late_to_score_is_refused() {
                 "--sensor-fault",
                 fault,
             ]),
-            "its recovery is watched for 25 s after its end",
+            why,
         );
     }
 }
@@ -504,7 +513,7 @@ fn a_failed_output_set_leaves_the_previous_results_untouched() {
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
         err.contains("summary.json") && err.contains("nothing was written"),
         "{err}"
@@ -568,7 +577,12 @@ fn an_interrupted_run_leaves_no_output() {
         );
         if let Some(status) = child.try_wait().unwrap() {
             let mut err = String::new();
-            child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
             panic!("the run ended before it was interrupted ({status}): {err}");
         }
         std::thread::sleep(std::time::Duration::from_millis(20));
@@ -607,6 +621,197 @@ fn a_replay_fault_outside_the_recording_is_refused() {
         refused(
             &railmon(&["replay", rec, "--fault", fault]),
             "does not fit the recording's",
+        );
+    }
+}
+
+/// Writing to stdout is never a panic: a full disk is an error (exit 1),
+/// a closed pipe ends the output quietly (exit 0), in every command that
+/// prints (modes, preset, simulate, ... panicked on both).
+#[cfg(unix)]
+#[test]
+fn stdout_that_fails_is_no_panic() {
+    for args in [
+        &["modes"][..],
+        &["preset", "aalrt"],
+        &["simulate", "--speed", "40"],
+    ] {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_railmon"))
+            .args(args)
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains("cannot write to stdout"), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+        // A reader that stops at once.
+        let mut child = Command::new(env!("CARGO_BIN_EXE_railmon"))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        drop(child.stdout.take());
+        let mut err = String::new();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut err)
+            .unwrap();
+        assert!(child.wait().unwrap().success(), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
+
+/// A wrong output path is the user's to fix (exit 2), named as given, not
+/// by its temporary file: a directory where a file goes, a directory that
+/// does not exist.
+#[test]
+fn a_wrong_output_path_is_refused_by_its_name() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    refused(
+        &railmon(&["record", "--speed", "40", "--duration", "2", "--out", d]),
+        "is a directory: give a file name",
+    );
+    let missing = dir.path().join("no/such/dir/x.png");
+    let o = railmon(&["modes", "--plot", missing.to_str().unwrap()]);
+    refused(&o, "x.png: cannot write: its directory does not exist");
+    assert!(!String::from_utf8_lossy(&o.stderr).contains(".x.png."));
+}
+
+/// Numbers are named as given and as a person reads them: negative values
+/// reach the option's range (they were "unexpected argument '-4'"), huge
+/// ones are in e-notation (they were 301 digits).
+#[test]
+fn numbers_in_messages_are_the_users_and_readable() {
+    refused(
+        &railmon(&["simulate", "--speed", "-40"]),
+        "--speed: speed -40 km/h is outside the accepted 1 to 150 km/h",
+    );
+    refused(
+        &railmon(&["monitor", "--speed", "40", "--mismatch", "-1"]),
+        "--mismatch: must be in [0, 50] percent",
+    );
+    refused(
+        &railmon(&["simulate", "--speed", "40", "--dt", "1e300"]),
+        "--dt: 1e300 s is longer than half the period",
+    );
+}
+
+/// Nothing a run writes replaces one of its inputs (modes --plot and
+/// record --out overwrote the vehicle or track file, exit 0).
+#[test]
+fn no_output_replaces_an_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let car = dir.path().join("c.toml");
+    std::fs::write(
+        &car,
+        String::from_utf8(railmon(&["preset", "aalrt"]).stdout).unwrap(),
+    )
+    .unwrap();
+    let before = std::fs::read(&car).unwrap();
+    let c = car.to_str().unwrap();
+    refused(
+        &railmon(&["modes", "--vehicle", c, "--plot", c]),
+        "--plot: '",
+    );
+    refused(
+        &railmon(&[
+            "record",
+            "--vehicle",
+            c,
+            "--speed",
+            "40",
+            "--duration",
+            "2",
+            "--out",
+            c,
+        ]),
+        "--out: '",
+    );
+    assert_eq!(std::fs::read(&car).unwrap(), before);
+}
+
+/// Specs that ask for what no track or ride is are refused: a generated
+/// spacing railmon's own reader refuses, a wave of 1e300 m (a flat
+/// profile, exit 0), stops further apart than the ride is long (it never
+/// stopped, exit 0).
+#[test]
+fn specs_beyond_a_track_or_ride_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    let o = out.to_str().unwrap();
+    refused(
+        &railmon(&[
+            "track",
+            "generate",
+            "sine:spacing=1e-5,length=1",
+            "--out",
+            o,
+        ]),
+        "spacing=1e-5: 1e-5 m is outside the accepted 0.001 to 100 m",
+    );
+    refused(
+        &railmon(&["track", "generate", "sine:wavelength=1e300", "--out", o]),
+        "wavelength=1e300: 1e300 m is outside",
+    );
+    assert!(!out.exists());
+    refused(
+        &railmon(&["monitor", "--speed", "40", "--stops", "300"]),
+        "--stops: a stop every 300 m, but the ride is",
+    );
+}
+
+/// A recording no board could have made is refused (they replayed, exit
+/// 0): no records; a time that goes back.
+#[test]
+fn a_recording_no_board_could_make_is_refused() {
+    use railmon_firmware::replay::recording::Recording;
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../firmware/recordings/aalrt-40kmh.rmrec"
+    ))
+    .unwrap();
+    let header = *Recording::parse(&good).unwrap().header();
+    let head_len = good.len() - header.records as usize * 24;
+    // The header alone, saying no records.
+    let mut empty = railmon_firmware::replay::recording::Header {
+        records: 0,
+        ..header
+    }
+    .encode()
+    .to_vec();
+    empty.truncate(head_len);
+    // Record 11's time set back to record 1's.
+    let mut back = good.clone();
+    let (r1, r11) = (head_len, head_len + 10 * 24);
+    let t1: Vec<u8> = back[r1..r1 + 24].to_vec();
+    let stamp = Recording::parse(&good).unwrap().get(0).unwrap();
+    let mut moved = Recording::parse(&good).unwrap().get(10).unwrap();
+    moved.time_s = stamp.time_s;
+    back[r11..r11 + 24].copy_from_slice(&moved.encode());
+    assert_ne!(t1, back[r11..r11 + 24].to_vec());
+    for (bytes, why) in [(empty, "no records"), (back, "record 11: ")] {
+        let f = dir.path().join("r.rmrec");
+        std::fs::write(&f, bytes).unwrap();
+        let p = f.to_str().unwrap();
+        refused(&railmon(&["replay", p]), why);
+        refused(
+            &railmon(&[
+                "analyse",
+                p,
+                "--out",
+                dir.path().join("a").to_str().unwrap(),
+            ]),
+            why,
         );
     }
 }

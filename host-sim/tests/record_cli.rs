@@ -156,7 +156,8 @@ fn bad_input_names_the_option_or_file_and_writes_nothing() {
     let r = railmon(&["record", "--synthetic", SINE, "--speed", "40"]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("required"));
-    // An unwritable output is exit 1 naming the file.
+    // An output in a directory that does not exist is the user's to fix:
+    // exit 2 naming the file.
     let bad = dir.path().join("no/such/dir/x.rec");
     let r = railmon(&[
         "record",
@@ -169,6 +170,7 @@ fn bad_input_names_the_option_or_file_and_writes_nothing() {
         "--out",
         bad.to_str().unwrap(),
     ]);
-    assert_eq!(r.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("x.rec"));
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr)
+        .contains("x.rec: cannot write: its directory does not exist"));
 }

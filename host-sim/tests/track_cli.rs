@@ -110,15 +110,15 @@ fn track_cli_bad_options_give_one_line_and_status_2() {
         (vec!["fra", "class=0"], "FRA classes are 1 to 6"),
         (
             vec!["sine", "wavelength=-3"],
-            "wavelength=-3: must be a positive",
+            "wavelength=-3: -3 m is outside the accepted 0.01 to 1000 m",
         ),
         (
             vec!["sine", "--length", "-100"],
-            "track_length=-100: must be a positive",
+            "track_length=-100: -100 m is outside the accepted 0.01 to 1e6 m",
         ),
         (
             vec!["sine", "--spacing", "0"],
-            "spacing=0: must be a positive",
+            "spacing=0: 0 m is outside the accepted 0.001 to 100 m",
         ),
         (
             vec!["joints", "amplitude=0.5", "rail_length=12"],
@@ -155,7 +155,7 @@ fn track_cli_bad_options_give_one_line_and_status_2() {
         err.contains("bad.csv:3: vertical_m: 'oops' is not a number"),
         "{err}"
     );
-    // Unwritable output: status 1.
+    // An output in a directory that does not exist: the user's, status 2.
     let out = railmon(&[
         "track",
         "generate",
@@ -163,5 +163,6 @@ fn track_cli_bad_options_give_one_line_and_status_2() {
         "--out",
         "/nonexistent/dir/t.csv",
     ]);
-    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(stderr(&out).contains("t.csv: cannot write: its directory does not exist"));
 }

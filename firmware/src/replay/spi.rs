@@ -140,7 +140,7 @@ impl fmt::Display for FaultError {
             Self::TooMany => write!(f, "more than {MAX_FAULTS} replay faults"),
             Self::Outside { fault, records } => write!(
                 f,
-                "{fault:?} does not fit the recording's {records} records: a fault \
+                "{fault} does not fit the recording's {records} records: a fault \
                  starts before the last record and lasts at most as many records \
                  (transactions, for a bus error) as the recording holds"
             ),
@@ -149,6 +149,19 @@ impl fmt::Display for FaultError {
 }
 
 impl core::error::Error for FaultError {}
+
+/// As the replay's `--fault` writes it: `bus@R+T`, `stuck@R+N`, ...
+impl fmt::Display for Fault {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let (kind, at, n) = match *self {
+            Fault::BusError { at, transactions } => ("bus", at, transactions),
+            Fault::Stuck { at, records } => ("stuck", at, records),
+            Fault::Saturation { at, records } => ("saturation", at, records),
+            Fault::Missing { at, records } => ("missing", at, records),
+        };
+        write!(f, "{kind}@{at}+{n}")
+    }
+}
 
 impl Fault {
     /// Whether the fault starts within `records` records and ends by the

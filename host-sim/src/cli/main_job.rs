@@ -28,8 +28,8 @@ pub fn run(out: &Path) -> Result<(), Failure> {
     };
     let (car, kind) = vehicle.resolve()?;
     let modes_report = modes::report(&car, kind)?;
-    println!("railmon: the AALRT study (preset aalrt, model half12)\n");
-    print!("{}", modes::table(&modes_report));
+    crate::say!("railmon: the AALRT study (preset aalrt, model half12)\n\n");
+    crate::say!("{}", modes::table(&modes_report));
     // Everything appears in `out` at the end, whole, or not at all.
     let set = OutputSet::begin(out, "the output directory", &[])?;
     let spec = SimulationSpec {
@@ -47,15 +47,17 @@ pub fn run(out: &Path) -> Result<(), Failure> {
     };
     let sim = simulate(&spec)?;
     write_json(&set.path().join("modes.json"), &modes_report)?;
-    println!();
-    print!("{}", summary_table(&sim.summary));
-    println!(
-        "\nFiles in {}/: modes.json, summary.json, timeseries.csv, response.png, spectrum.png",
+    crate::say!("\n");
+    crate::say!("{}", summary_table(&sim.summary));
+    crate::say!(
+        "\nFiles in {}/: modes.json, summary.json, timeseries.csv, response.png, spectrum.png\n",
         out.display()
     );
     // The onboard monitor on the same ride: ADXL355 on bogie 1, scored
     // against the plant's truth.
-    println!("\nThe onboard monitor on the same profile (ADXL355 on bogie 1, vertical10 plant):");
+    crate::say!(
+        "\nThe onboard monitor on the same profile (ADXL355 on bogie 1, vertical10 plant):\n"
+    );
     let ride = RideSpec {
         track: TrackSource::default(),
         speed: SPEED_KMH,

@@ -23,18 +23,21 @@ pub struct ModesArgs {
 
 /// Runs `railmon modes`.
 pub fn run_modes(args: &ModesArgs) -> Result<(), Failure> {
+    if let (Some(plot), Some(input)) = (&args.plot, &args.vehicle.vehicle) {
+        crate::io::output::not_an_input(plot, "--plot", &[input])?;
+    }
     let (vehicle, kind) = args.vehicle.choice().resolve()?;
     let report = modes::report(&vehicle, kind)?;
     if args.json {
         let text = serde_json::to_string(&report).map_err(|e| Failure::Other(e.to_string()))?;
-        println!("{text}");
+        crate::say!("{text}\n");
     } else {
-        print!("{}", modes::table(&report));
+        crate::say!("{}", modes::table(&report));
     }
     if let Some(path) = &args.plot {
         modes::plot(&report, path)?;
         if !args.json {
-            println!("\nMode shapes drawn to {}", path.display());
+            crate::say!("\nMode shapes drawn to {}\n", path.display());
         }
     }
     Ok(())
@@ -43,6 +46,6 @@ pub fn run_modes(args: &ModesArgs) -> Result<(), Failure> {
 /// Runs `railmon preset NAME`.
 pub fn run_preset(name: &str) -> Result<(), Failure> {
     let preset = preset_named(name)?;
-    print!("{}", to_toml(preset));
+    crate::say!("{}", to_toml(preset));
     Ok(())
 }

@@ -255,6 +255,8 @@ pub fn encode(header: &Header, records: &[Record]) -> Vec<u8> {
 
 /// Runs `railmon record`.
 pub fn run(args: &RecordArgs) -> Result<(), Failure> {
+    let inputs = crate::io::output_set::given(&[&args.track.track, &args.vehicle.vehicle]);
+    crate::io::output::not_an_input(&args.out, "--out", &inputs)?;
     let rec = record(args)?;
     let bytes = encode(&rec.header, &rec.records);
     write_file(&args.out, |w| w.write_all(&bytes))?;

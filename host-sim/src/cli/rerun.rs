@@ -36,6 +36,7 @@ pub struct RerunArgs {
 
 /// A numeric CSV: rows of numbers, an optional header line skipped.
 fn read_numbers(path: &Path, header: bool) -> Result<Vec<Vec<f64>>, InputError> {
+    crate::limits::check_input_file(path)?;
     let text = std::fs::read_to_string(path)
         .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
     let mut rows = Vec::new();
@@ -209,6 +210,20 @@ pub fn run(args: &RerunArgs) -> Result<(), Failure> {
         }
         best = best.min(start.elapsed().as_secs_f64());
     }
+    // An unstable or overflowing system is no result (it wrote inf, exit 0).
+    if let Some(i) = states.iter().position(|v| !v.is_finite()) {
+        return Err(InputError::new(
+            &ad_path,
+            None,
+            None,
+            format!(
+                "the system diverged: state {} is not finite at step {} (Ad unstable, or values too large)",
+                i % s + 1,
+                i / s
+            ),
+        )
+        .into());
+    }
     let per_step_ns = best / (steps.max(2) - 1) as f64 * 1e9;
     if let Some(path) = &args.out {
         let names: Vec<String> = info["states"]
@@ -227,12 +242,12 @@ pub fn run(args: &RerunArgs) -> Result<(), Failure> {
         })?;
     }
     if args.json {
-        println!(
-            "{}",
+        crate::say!(
+            "{}\n",
             serde_json::json!({"states": s, "inputs": m, "steps": steps, "per_step_ns": per_step_ns, "repeats": args.repeat})
         );
     } else {
-        println!("{steps} steps of a {s}-state, {m}-input system: {per_step_ns:.1} ns per step (fastest of {})", args.repeat);
+        crate::say!("{steps} steps of a {s}-state, {m}-input system: {per_step_ns:.1} ns per step (fastest of {})\n", args.repeat);
     }
     Ok(())
 }

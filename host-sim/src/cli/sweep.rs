@@ -58,6 +58,9 @@ enum Axis {
     Fault(String, Vec<f64>),
 }
 
+/// The most values a sweep's axis takes.
+const MAX_VALUES: usize = 1000;
+
 fn parse_range(text: &str, option: &str, counted: bool) -> Result<Vec<f64>, InputError> {
     let bad = |why: &str| InputError::option(option, format!("'{text}': {why}"));
     let num = |s: &str| {
@@ -68,7 +71,11 @@ fn parse_range(text: &str, option: &str, counted: bool) -> Result<Vec<f64>, Inpu
             .ok_or_else(|| bad("not a number"))
     };
     if text.contains(',') {
-        return text.split(',').map(num).collect();
+        let values: Vec<f64> = text.split(',').map(num).collect::<Result<_, _>>()?;
+        if values.len() > MAX_VALUES {
+            return Err(bad("more than 1000 values"));
+        }
+        return Ok(values);
     }
     let parts: Vec<&str> = text.split(':').collect();
     match parts.as_slice() {
@@ -76,7 +83,7 @@ fn parse_range(text: &str, option: &str, counted: bool) -> Result<Vec<f64>, Inpu
         [from, to, third] => {
             let (from, to, third) = (num(from)?, num(to)?, num(third)?);
             let values: Vec<f64> = if counted {
-                if third < 1.0 || third.fract() != 0.0 || third > 1000.0 {
+                if third < 1.0 || third.fract() != 0.0 || third > MAX_VALUES as f64 {
                     return Err(bad("COUNT must be a whole number from 1 to 1000"));
                 }
                 let n = third as usize;
@@ -93,10 +100,12 @@ fn parse_range(text: &str, option: &str, counted: bool) -> Result<Vec<f64>, Inpu
                 if third <= 0.0 || to < from {
                     return Err(bad("need FROM ≤ TO and STEP > 0"));
                 }
-                let n = ((to - from) / third + 1e-9).floor() as usize + 1;
-                if n > 1000 {
+                // Counted in f64: a step of 1e-300 is no overflow.
+                let n = ((to - from) / third + 1e-9).floor() + 1.0;
+                if n.is_nan() || n > MAX_VALUES as f64 {
                     return Err(bad("more than 1000 values"));
                 }
+                let n = n as usize;
                 (0..n).map(|i| from + third * i as f64).collect()
             };
             Ok(values)
@@ -255,21 +264,28 @@ pub fn run(args: &SweepArgs) -> Result<(), Failure> {
     for (label, (x, y)) in labels.iter().zip(&series) {
         chart = chart.with_series(label, x, y);
     }
-    write_png(&set.path().join("sweep.png"), &[chart], 1000, 600)
-        .map_err(|e| Failure::Other(e.to_string()))?;
+    write_png(&set.path().join("sweep.png"), &[chart], 1000, 600)?;
     set.commit()?;
-    println!(
-        "{:>10} {:>14} {:>14} {:>14} {:>14}",
-        "speed km/h", "value", "front m/s²", "centre m/s²", "rear m/s²"
+    crate::say!(
+        "{:>10} {:>14} {:>14} {:>14} {:>14}\n",
+        "speed km/h",
+        "value",
+        "front m/s²",
+        "centre m/s²",
+        "rear m/s²"
     );
     for p in &points {
-        println!(
-            "{:>10.1} {:>14.4} {:>14.4} {:>14.4} {:>14.4}",
-            p.speed_kmh, p.value, p.floor_rms[0], p.floor_rms[1], p.floor_rms[2]
+        crate::say!(
+            "{:>10.1} {:>14.4} {:>14.4} {:>14.4} {:>14.4}\n",
+            p.speed_kmh,
+            p.value,
+            p.floor_rms[0],
+            p.floor_rms[1],
+            p.floor_rms[2]
         );
     }
-    println!(
-        "\nWrote {}/sweep.csv and sweep.png ({} runs)",
+    crate::say!(
+        "\nWrote {}/sweep.csv and sweep.png ({} runs)\n",
         args.out.display(),
         points.len()
     );

@@ -108,6 +108,8 @@ pub struct Scenario<'a> {
     pub stops: Option<Stops>,
     /// Wheelset 1's run, m.
     pub distance_m: f64,
+    /// The option that set it, for messages.
+    pub length_option: &'static str,
     pub sensor: SensorModel,
     pub mounting: Mounting,
     pub sensor_faults: &'a [InjectedFault],
@@ -187,12 +189,12 @@ pub fn run(
     }
     let steps = (drive.duration_bound_s(s.distance_m) / period).ceil() as usize;
     if steps == 0 || steps > 200_000_000 {
-        return Err(InputError::option("--distance", "the run must be 1 to 2e8 samples").into());
+        return Err(InputError::option(s.length_option, "the run must be 1 to 2e8 samples").into());
     }
     // The truth's weighted series (six f32 a step) and the monitor's points.
     let points_kept = steps / s.design.decimation as usize + 2;
     crate::limits::check_memory(
-        "--distance",
+        s.length_option,
         (6 * core::mem::size_of::<f32>() * (steps + 1)) as f64
             + (points_kept * core::mem::size_of::<Point>()) as f64,
         "truth and estimates",

@@ -181,11 +181,27 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
     let sensor = sensor_model(&args.sensor, args.seed, args.range)?;
     let (track, source) = args.track.load("--synthetic")?;
     let (start, end) = crate::plant::TrackRail::new(&track).extent_m();
+    // What sets the ride's length, for messages.
+    let length_option = if args.distance.is_some() {
+        "--distance"
+    } else {
+        "--track/--synthetic"
+    };
     let distance = match args.distance {
         Some(d) => crate::limits::DISTANCE_M.option("--distance", d)?,
         None => end - start,
     };
     let stops = args.stops.as_deref().map(parse_stops).transpose()?;
+    if let Some(s) = stops.filter(|s| s.every_m >= distance) {
+        return Err(InputError::option(
+            "--stops",
+            format!(
+                "a stop every {} m, but the ride is {distance:.1} m: it would never stop",
+                crate::limits::shown(s.every_m)
+            ),
+        )
+        .into());
+    }
     let fs = match sensor {
         SensorModel::Adxl355(p) => p.odr_hz,
         SensorModel::Ideal => ADXL355_DEFAULT_ODR_HZ,
@@ -199,26 +215,25 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         .iter()
         .find(|f| f.start_s + f.duration_s + RECOVERY_HORIZON_S > ends_s)
     {
-        return Err(InputError::option(
-            "--sensor-fault",
+        let fault = format!("{}@{}+{}", f.kind.name(), f.start_s, f.duration_s);
+        let why = if f.start_s >= ends_s {
+            format!("{fault} starts after the ride, which ends at {ends_s:.1} s")
+        } else {
             format!(
-                "{}@{}+{} ends {:.1} s before the ride does, at {ends_s:.1} s: its recovery is \
+                "{fault} ends {:.1} s before the ride does (at {ends_s:.1} s): its recovery is \
                  watched for {RECOVERY_HORIZON_S} s after its end (inject it earlier or lengthen \
                  the ride)",
-                f.kind.name(),
-                f.start_s,
-                f.duration_s,
                 ends_s - f.start_s - f.duration_s
-            ),
-        )
-        .into());
+            )
+        };
+        return Err(InputError::option("--sensor-fault", why).into());
     }
     // The shortest ride scored: the estimates' settling, then one comfort
     // interval (under it every figure was NaN, with exit 0).
     let need_s = railmon_core::monitor::RESETTLE_S + config.comfort_interval_s;
     if distance / speed < need_s {
         return Err(InputError::option(
-            "--distance",
+            length_option,
             format!(
                 "a ride of {distance:.1} m at {} km/h lasts {:.1} s, too short to score: the monitor \
                  needs {need_s} s (its settling, then one comfort interval); a shorter track is too \
@@ -243,6 +258,7 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         speed_m_s: speed,
         stops,
         distance_m: distance,
+        length_option,
         sensor,
         mounting: Mounting::over_leading_wheelset(half_wheelbase),
         sensor_faults: &sensor_faults,

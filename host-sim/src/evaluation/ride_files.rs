@@ -250,7 +250,6 @@ pub fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
 }
 
 fn write_plots(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
-    let plot_err = |e: crate::plot::PlotError| Failure::Other(e.to_string());
     let s = &out.summary.track_d1.series;
     let x: Vec<f64> = s.iter().map(|p| p.1).collect();
     let est: Vec<f64> = s.iter().map(|p| p.2 * 1e3).collect();
@@ -274,7 +273,8 @@ fn write_plots(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
     )
     .with_series("truth", &t, &cw)
     .with_series("estimate", &t, &ce);
-    write_png(&dir.join("monitor.png"), &[d1, comfort], 1200, 420).map_err(plot_err)
+    write_png(&dir.join("monitor.png"), &[d1, comfort], 1200, 420)
+        .map_err(crate::error::Failure::from)
 }
 
 /// A short table of the figures.

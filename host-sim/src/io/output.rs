@@ -7,14 +7,36 @@ use serde::Serialize;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
+/// Why `path` (an output the user named) cannot be written: the user's to
+/// fix (exit 2) when the path is wrong — a directory, a directory that does
+/// not exist, no permission, a read-only file system — else exit 1. Names
+/// the path given, never a temporary one.
+pub fn output_error(path: &Path, e: &io::Error) -> Failure {
+    use io::ErrorKind::*;
+    let why = match e.kind() {
+        IsADirectory => "is a directory: give a file name",
+        NotADirectory => "a part of the path is a file, not a directory",
+        NotFound => "cannot write: its directory does not exist",
+        PermissionDenied => "cannot write: permission denied",
+        ReadOnlyFilesystem => "cannot write: the file system is read-only",
+        _ => {
+            return Failure::Other(format!(
+                "{}: cannot write: {}",
+                path.display(),
+                io::Error::from(e.kind())
+            ))
+        }
+    };
+    InputError::new(path, None, None, why).into()
+}
+
 /// Writes `path` through `write`, atomically.
 pub fn write_file(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), Failure> {
     let mut file = StreamedFile::create(path)?;
-    write(file.writer())
-        .map_err(|e| Failure::Other(format!("{}: cannot write: {e}", path.display())))?;
+    write(file.writer()).map_err(|e| output_error(path, &e))?;
     file.commit()
 }
 
@@ -39,8 +61,10 @@ impl Write for StreamedFile {
 
 impl StreamedFile {
     pub fn create(path: &Path) -> Result<Self, Failure> {
-        let tmp = temp_beside(path, ".tmp")
-            .map_err(|e| Failure::Other(format!("{}: cannot write: {e}", path.display())))?;
+        if path.is_dir() {
+            return Err(output_error(path, &io::ErrorKind::IsADirectory.into()));
+        }
+        let tmp = temp_beside(path, ".tmp").map_err(|e| output_error(path, &e))?;
         Ok(Self {
             path: path.to_owned(),
             _registered: super::output_set::staged(tmp.path()),
@@ -54,8 +78,7 @@ impl StreamedFile {
 
     /// Flushes, syncs and renames the file into place.
     pub fn commit(self) -> Result<(), Failure> {
-        let fail =
-            |e: io::Error| Failure::Other(format!("{}: cannot write: {e}", self.path.display()));
+        let fail = |e: io::Error| output_error(&self.path, &e);
         let tmp = self.out.into_inner().map_err(|e| fail(e.into_error()))?;
         #[cfg(unix)]
         {
@@ -116,6 +139,15 @@ pub fn write_json(path: &Path, value: &impl Serialize) -> Result<(), Failure> {
     write_file(path, |w| w.write_all(text.as_bytes()))
 }
 
+/// `print!` without its panic: through [`print_stdout`], so a closed pipe
+/// ends the output quietly and a full disk is an error; `?` in the caller.
+#[macro_export]
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::io::output::print_stdout(&format!($($arg)*))?
+    };
+}
+
 /// Prints `text` to stdout; a closed pipe (`| head`) is not an error.
 pub fn print_stdout(text: &str) -> Result<(), Failure> {
     let mut stdout = std::io::stdout().lock();
@@ -132,8 +164,7 @@ pub fn print_stdout(text: &str) -> Result<(), Failure> {
 
 /// Creates the output directory `dir` (and its parents).
 pub fn create_dir(dir: &Path) -> Result<(), Failure> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| Failure::Other(format!("{}: cannot create directory: {e}", dir.display())))
+    std::fs::create_dir_all(dir).map_err(|e| output_error(dir, &e))
 }
 
 /// Prints a command's result: its summary as JSON with `--json`, else its
@@ -147,11 +178,11 @@ pub fn print_summary(
     if json {
         let text =
             serde_json::to_string_pretty(summary).map_err(|e| Failure::Other(e.to_string()))?;
-        println!("{text}");
+        say!("{text}\n");
     } else {
-        print!("{}", table());
+        say!("{}", table());
         if let Some(line) = wrote {
-            println!("{line}");
+            say!("{line}\n");
         }
     }
     Ok(())

@@ -15,6 +15,7 @@
 //! finishes first.
 
 use crate::error::{Failure, InputError};
+use crate::io::output::output_error;
 use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
@@ -50,7 +51,16 @@ pub fn install_interrupt_handler() {
     let _ = ctrlc::set_handler(|| {
         let list = registry();
         for p in list.iter() {
-            let _ = std::fs::remove_dir_all(p).or_else(|_| std::fs::remove_file(p));
+            // The run goes on while this runs: a file it creates in a
+            // staging directory as it is removed fails the removal, so
+            // again (its next registration waits on the lock held here).
+            for _ in 0..100 {
+                let _ = std::fs::remove_dir_all(p).or_else(|_| std::fs::remove_file(p));
+                if std::fs::symlink_metadata(p).is_err() {
+                    break;
+                }
+                std::thread::sleep(std::time::Duration::from_millis(5));
+            }
         }
         eprintln!("railmon: interrupted; no output of this run was written");
         std::process::exit(130);
@@ -91,25 +101,17 @@ impl OutputSet {
             Some(d) if !d.as_os_str().is_empty() => d,
             _ => Path::new("."),
         };
-        std::fs::create_dir_all(parent).map_err(|e| {
-            Failure::Other(format!(
-                "{}: cannot create directory: {e}",
-                parent.display()
-            ))
-        })?;
+        std::fs::create_dir_all(parent).map_err(|e| output_error(parent, &e))?;
         let name = target
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| "out".into());
+        // (The staging directory's name is no concern of the user's: errors
+        // name the target.)
         let staging = tempfile::Builder::new()
             .prefix(&format!(".{name}.railmon-"))
             .tempdir_in(parent)
-            .map_err(|e| {
-                Failure::Other(format!(
-                    "{}: cannot create a staging directory: {e}",
-                    parent.display()
-                ))
-            })?
+            .map_err(|e| output_error(target, &e))?
             .keep();
         Ok(Self {
             target: target.to_owned(),
@@ -136,9 +138,7 @@ impl OutputSet {
     /// is checked first.
     pub fn commit(self) -> Result<(), Failure> {
         let _lock = registry(); // a Ctrl-C now waits for the commit
-        let fail = |what: &Path, e: std::io::Error| {
-            Failure::Other(format!("{}: cannot move into place: {e}", what.display()))
-        };
+        let fail = |what: &Path, e: std::io::Error| output_error(what, &e);
         if !self.target.exists() {
             return std::fs::rename(&self.staging, &self.target).map_err(|e| fail(&self.target, e));
         }
@@ -147,18 +147,24 @@ impl OutputSet {
         for rel in &files {
             let dest = self.target.join(rel);
             if dest.is_dir() {
-                return Err(Failure::Other(format!(
-                    "{}: a directory is in the way of an output file; nothing was written",
-                    dest.display()
-                )));
+                return Err(InputError::new(
+                    &dest,
+                    None,
+                    None,
+                    "a directory is in the way of an output file; nothing was written",
+                )
+                .into());
             }
             if let Some(parent) = rel.parent().filter(|p| !p.as_os_str().is_empty()) {
                 let dir = self.target.join(parent);
                 if dir.exists() && !dir.is_dir() {
-                    return Err(Failure::Other(format!(
-                        "{}: a file is in the way of an output directory; nothing was written",
-                        dir.display()
-                    )));
+                    return Err(InputError::new(
+                        &dir,
+                        None,
+                        None,
+                        "a file is in the way of an output directory; nothing was written",
+                    )
+                    .into());
                 }
             }
             if let Ok(canonical) = std::fs::canonicalize(&dest) {

@@ -154,6 +154,44 @@ pub fn analyse(
     )
 }
 
+/// Refuses a recording the board could not have made: no records, a time
+/// that is not finite or does not increase, a speed (where known) that is
+/// not finite or outside 0 to [`crate::limits::SPEED_KMH`]'s top. The error
+/// names the record (1-based).
+pub fn check_records(
+    path: &Path,
+    recording: &railmon_firmware::replay::recording::Recording,
+) -> Result<(), InputError> {
+    if recording.is_empty() {
+        return Err(InputError::new(
+            path,
+            None,
+            None,
+            "no records: nothing to replay",
+        ));
+    }
+    let top = crate::limits::SPEED_KMH.max / 3.6;
+    let mut prev = f64::NEG_INFINITY;
+    for (i, r) in recording.iter().enumerate() {
+        let bad = |key, why: String| {
+            InputError::new(path, None, Some(key), format!("record {}: {why}", i + 1))
+        };
+        if !(r.time_s.is_finite() && r.time_s > prev) {
+            return Err(bad(
+                "time_s",
+                format!("{} s after {prev} s: time must increase", r.time_s),
+            ));
+        }
+        let v = r.speed_m_s;
+        let believable = v.is_finite() && (0.0..=top as f32).contains(&v);
+        if !(r.speed_unknown || believable) {
+            return Err(bad("speed_m_s", format!("{v} m/s is not a tram's speed")));
+        }
+        prev = r.time_s;
+    }
+    Ok(())
+}
+
 /// Analyses a board recording (`railmon record`, `.rmrec`): its samples as
 /// the board's driver gave them, through the board's own monitor design
 /// (or one for `vehicle`, if given), as `railmon replay` runs them.
@@ -171,6 +209,7 @@ fn analyse_recording(
     let header = *recording.header();
     board::check_recording(&header)
         .map_err(|e| InputError::new(path, None, Some("header"), e.to_string()))?;
+    check_records(path, &recording)?;
     let mut config = board::monitor_config();
     let mut name = railmon_core::vehicle::presets::AALRT.name.to_owned();
     if vehicle.preset.is_some() || vehicle.vehicle.is_some() {

@@ -308,6 +308,5 @@ fn plot(dir: &Path, ride: &AnalysedRide, secs: &[SectionRow]) -> Result<(), Fail
         "Wb r.m.s. (m/s²)",
     )
     .with_series("estimate", &t, &wb);
-    write_png(&dir.join("analyse.png"), &[d1, comfort], 1200, 420)
-        .map_err(|e| Failure::Other(e.to_string()))
+    write_png(&dir.join("analyse.png"), &[d1, comfort], 1200, 420).map_err(Failure::from)
 }

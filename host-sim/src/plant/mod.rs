@@ -158,7 +158,7 @@ pub fn length_option(stop: Stop) -> &'static str {
     match stop {
         Stop::Distance(_) => "--distance",
         Stop::Duration(_) => "--duration",
-        Stop::ProfileEnd => "--track",
+        Stop::ProfileEnd => "--track/--synthetic",
     }
 }
 

@@ -69,6 +69,21 @@ impl Speed {
         }
         let distance_m = t.column(0).to_vec();
         crate::io::numeric_csv::check_increasing(path, &t, &distance_m, COLUMNS[0], "m")?;
+        if let Some(i) = distance_m
+            .iter()
+            .position(|d| d.abs() > limits::MAX_TRACK_DISTANCE_M)
+        {
+            return Err(InputError::new(
+                path,
+                Some(t.lines[i]),
+                Some(COLUMNS[0]),
+                format!(
+                    "{} m is beyond the {} m a line's chainage reaches",
+                    limits::shown(distance_m[i]),
+                    limits::shown(limits::MAX_TRACK_DISTANCE_M)
+                ),
+            ));
+        }
         let speed_m_s = t
             .column(1)
             .iter()

@@ -112,6 +112,17 @@ pub enum PlotError {
     Io { path: PathBuf, source: io::Error },
 }
 
+/// A plot that cannot be written is the user's to fix where its path is
+/// (see [`output_error`](crate::io::output::output_error)).
+impl From<PlotError> for crate::error::Failure {
+    fn from(e: PlotError) -> Self {
+        match e {
+            PlotError::Io { path, source } => crate::io::output::output_error(&path, &source),
+            other => crate::error::Failure::Other(other.to_string()),
+        }
+    }
+}
+
 impl fmt::Display for PlotError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {

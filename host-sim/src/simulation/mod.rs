@@ -368,7 +368,6 @@ fn write_plots(dir: &Path, rec: &Recording, summary: &Summary) -> Result<(), Fai
     let col = |name: &str| rec.column(name).map(|j| rec.series(j)).unwrap_or_default();
     let t = col("time");
     let s = col("distance");
-    let plot_err = |e: crate::plot::PlotError| Failure::Other(e.to_string());
     let displacement: Vec<(String, Vec<f64>)> = ["carbody_z", "bogie1_z", "bogie2_z"]
         .iter()
         .filter(|n| rec.column(n).is_some())
@@ -412,7 +411,7 @@ fn write_plots(dir: &Path, rec: &Recording, summary: &Summary) -> Result<(), Fai
         charts.push(bogies);
     }
     charts.push(input);
-    write_png(&dir.join("response.png"), &charts, 1200, 340).map_err(plot_err)?;
+    write_png(&dir.join("response.png"), &charts, 1200, 340)?;
 
     let fs = 1.0 / (t.get(1).copied().unwrap_or(1e-3) - t.first().copied().unwrap_or(0.0));
     let centre = col("floor_centre_acc");
@@ -429,7 +428,8 @@ fn write_plots(dir: &Path, rec: &Recording, summary: &Summary) -> Result<(), Fai
     .with_series("floor centre", &f, &psd)
     .log_x()
     .log_y();
-    write_png(&dir.join("spectrum.png"), &[spectrum], 1200, 500).map_err(plot_err)
+    write_png(&dir.join("spectrum.png"), &[spectrum], 1200, 500)
+        .map_err(crate::error::Failure::from)
 }
 
 /// `--export-model DIR`: A.csv, B.csv (continuous), Ad.csv, Bd.csv (the

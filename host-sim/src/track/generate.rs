@@ -154,6 +154,13 @@ impl<'a> Items<'a> {
         }
     }
 
+    /// `v` within `range` (from [`crate::limits`]), or an error naming `key`.
+    fn within(&self, key: &str, v: f64, range: crate::limits::Range) -> Result<f64, InputError> {
+        range
+            .check(v)
+            .map_err(|why| self.err(format!("{key}={}: {why}", crate::limits::shown(v))))
+    }
+
     fn size(&self, key: &str, v: f64) -> Result<f64, InputError> {
         if !(0.0..=MAX_IRREGULARITY_M).contains(&v) {
             return Err(self.err(format!(
@@ -221,8 +228,9 @@ impl SyntheticSpec {
                 let wavelength_m = it.number("wavelength")?.unwrap_or(0.6);
                 let amplitude_m = it.number("amplitude")?.unwrap_or(0.001);
                 let phase_rad = it.number("phase")?.unwrap_or(0.001);
-                it.positive("wavelength", wavelength_m)?;
+                it.within("wavelength", wavelength_m, crate::limits::WAVELENGTH_M)?;
                 it.size("amplitude", amplitude_m)?;
+                it.within("phase", phase_rad, crate::limits::PHASE_RAD)?;
                 (
                     SyntheticKind::Sine {
                         wavelength_m,
@@ -236,7 +244,7 @@ impl SyntheticSpec {
                 let amplitude_m = it.required("amplitude", "m")?;
                 let rail_length_m = it.required("rail_length", "m")?;
                 it.size("amplitude", amplitude_m)?;
-                it.positive("rail_length", rail_length_m)?;
+                it.within("rail_length", rail_length_m, crate::limits::RAIL_LENGTH_M)?;
                 (
                     SyntheticKind::Joints {
                         amplitude_m,
@@ -251,7 +259,7 @@ impl SyntheticSpec {
                 let length_m = it.required("length", "m, of the dip or hump")?;
                 let at = it.number("at")?;
                 it.size(size_key, size)?;
-                it.positive("length", length_m)?;
+                it.within("length", length_m, crate::limits::WAVELENGTH_M)?;
                 // `at` is resolved once the profile length is known.
                 let at_m = at.unwrap_or(f64::NAN);
                 let k = if kind == "dip" {
@@ -331,9 +339,9 @@ impl SyntheticSpec {
             (None, Some(v)) => ("length", v),
             (None, None) => ("length", DEFAULT_LENGTH_M),
         };
-        it.positive(length_name, length_m)?;
+        it.within(length_name, length_m, crate::limits::DISTANCE_M)?;
         let spacing_m = it.number("spacing")?.unwrap_or(feature.min(0.25));
-        it.positive("spacing", spacing_m)?;
+        it.within("spacing", spacing_m, crate::limits::TRACK_SPACING_M)?;
         let seed = match it.raw("seed") {
             None => DEFAULT_SEED,
             Some(v) => v.parse::<u64>().map_err(|_| {

@@ -283,5 +283,5 @@ pub fn plot(report: &ModesReport, path: &std::path::Path) -> Result<(), Failure>
     if charts.is_empty() {
         return Err(Failure::Other("no elastic modes to draw".into()));
     }
-    write_png(path, &charts, 1000, 300).map_err(|e| Failure::Other(e.to_string()))
+    write_png(path, &charts, 1000, 300).map_err(Failure::from)
 }
