@@ -1041,14 +1041,13 @@ fuzz_targets! {
 // ---------------------------------------------------------------------------
 // Findings, one test each.
 
-/// Reported, not fixed (measured/ride_csv.rs is another change's): a ride
+/// Found by fuzzing, fixed (lines are read 4 KiB at most): a ride
 /// file is "read line by line, so memory does not grow with the file", but
 /// a line without its `\n` is read whole first: a 16 MiB one takes a
 /// 16 MiB buffer, a corrupt multi-GB file with no newline all of memory
 /// (a row is under 200 bytes; a cap of a few KiB would refuse it at its
 /// line).
 #[test]
-#[ignore = "reported: measured/ride_csv.rs reads a line whole, however long"]
 fn a_ride_line_longer_than_any_row_is_refused_before_it_fills_memory() {
     let mut bytes = corpus("ride")[0].1.clone();
     bytes.extend(std::iter::repeat_n(b'7', 16 << 20));
@@ -1087,11 +1086,10 @@ fn corpus_text(target: &str, name: &str) -> String {
         .expect("the corpus file")
 }
 
-/// Reported, not fixed (cli/rerun.rs is another change's): `rerun` skips
+/// Found by fuzzing, fixed (the header must be the export's): `rerun` skipped
 /// inputs.csv's first line unread, so a file without its header loses its
 /// first step and exits 0 (41 rows, 40 steps).
 #[test]
-#[ignore = "reported: cli/rerun.rs skips inputs.csv's first line unread"]
 fn a_model_export_whose_inputs_have_no_header_is_refused() {
     let inputs = corpus_text("model-export", "inputs.csv");
     let rows = inputs.split_once('\n').expect("a header").1;
@@ -1100,11 +1098,10 @@ fn a_model_export_whose_inputs_have_no_header_is_refused() {
     assert!(stderr.contains("inputs.csv:1"), "{stderr}");
 }
 
-/// Reported, not fixed (cli/rerun.rs): model.json's `x0` drops what is
+/// Found by fuzzing, fixed: model.json's `x0` dropped what is
 /// not a number, so `[0, "zero", 0, ...]` with one number more passes as
 /// the start state, shifted, and exits 0.
 #[test]
-#[ignore = "reported: cli/rerun.rs drops x0 entries that are not numbers"]
 fn a_model_export_whose_x0_holds_a_non_number_is_refused() {
     let mut info: serde_json::Value =
         serde_json::from_str(&corpus_text("model-export", "model.json")).expect("JSON");
@@ -1116,11 +1113,10 @@ fn a_model_export_whose_x0_holds_a_non_number_is_refused() {
     assert!(stderr.contains("x0"), "{stderr}");
 }
 
-/// Reported, not fixed (cli/rerun.rs): the `states` and `inputs` lists
+/// Found by fuzzing, fixed: the `states` and `inputs` lists
 /// are only counted, so names that are numbers or null pass (and `--out`
 /// then writes a header with fewer names than columns).
 #[test]
-#[ignore = "reported: cli/rerun.rs counts the state and input names without reading them"]
 fn a_model_export_whose_names_are_not_text_is_refused() {
     let mut info: serde_json::Value =
         serde_json::from_str(&corpus_text("model-export", "model.json")).expect("JSON");

@@ -116,13 +116,22 @@ pub fn run(args: &RerunArgs) -> Result<(), Failure> {
             format!("not valid JSON: {e}"),
         )
     })?;
-    let count = |key: &str| {
+    // The names of the states and inputs: lists of strings.
+    let names = |key: &str| -> Result<Vec<String>, InputError> {
+        let bad = |why: &str| InputError::new(&info_path, None, Some(key), why);
         info[key]
             .as_array()
-            .map(Vec::len)
-            .ok_or_else(|| InputError::new(&info_path, None, Some(key), "missing list"))
+            .ok_or_else(|| bad("missing list"))?
+            .iter()
+            .map(|v| {
+                v.as_str()
+                    .map(str::to_owned)
+                    .ok_or_else(|| bad("every name must be a string"))
+            })
+            .collect()
     };
-    let (s, m) = (count("states")?, count("inputs")?);
+    let (state_names, input_names) = (names("states")?, names("inputs")?);
+    let (s, m) = (state_names.len(), input_names.len());
     for (key, n) in [("states", s), ("inputs", m)] {
         if n == 0 {
             return Err(
@@ -139,18 +148,43 @@ pub fn run(args: &RerunArgs) -> Result<(), Failure> {
     }
     let x0: Vec<f64> = info["x0"]
         .as_array()
-        .map(|a| a.iter().filter_map(|v| v.as_f64()).collect())
-        .unwrap_or_default();
-    if x0.len() != s {
-        return Err(
-            InputError::new(&info_path, None, Some("x0"), format!("needs {s} numbers")).into(),
-        );
-    }
+        .map(|a| {
+            a.iter()
+                .map(|v| v.as_f64().filter(|x| x.is_finite()))
+                .collect()
+        })
+        .unwrap_or(Some(Vec::new()))
+        .filter(|x0: &Vec<f64>| x0.len() == s)
+        .ok_or_else(|| {
+            InputError::new(
+                &info_path,
+                None,
+                Some("x0"),
+                format!("needs {s} finite numbers"),
+            )
+        })?;
     let ad_path = dir.join("Ad.csv");
     let bd_path = dir.join("Bd.csv");
     let in_path = dir.join("inputs.csv");
     let ad = Columns::new(&ad_path, &read_numbers(&ad_path, false)?, s, s)?;
     let bd = Columns::new(&bd_path, &read_numbers(&bd_path, false)?, s, m)?;
+    // The header names the time and the inputs, as the export writes it
+    // (a file that lost it would lose its first row unread).
+    let mut header = String::new();
+    if let Ok(f) = std::fs::File::open(&in_path) {
+        use std::io::BufRead;
+        let _ = std::io::BufReader::new(f).read_line(&mut header);
+    }
+    let expected = format!("time_s,{}", input_names.join(","));
+    if header.trim() != expected {
+        return Err(InputError::new(
+            &in_path,
+            Some(1),
+            None,
+            format!("the header must be '{expected}' (the export's; is it missing?)"),
+        )
+        .into());
+    }
     let inputs = read_numbers(&in_path, true)?;
     if let Some((i, _)) = inputs.iter().enumerate().find(|(_, r)| r.len() != m + 1) {
         return Err(InputError::new(
@@ -226,14 +260,8 @@ pub fn run(args: &RerunArgs) -> Result<(), Failure> {
     }
     let per_step_ns = best / (steps.max(2) - 1) as f64 * 1e9;
     if let Some(path) = &args.out {
-        let names: Vec<String> = info["states"]
-            .as_array()
-            .into_iter()
-            .flatten()
-            .filter_map(|v| v.as_str().map(str::to_owned))
-            .collect();
         write_file(path, |w| {
-            writeln!(w, "{}", names.join(","))?;
+            writeln!(w, "{}", state_names.join(","))?;
             for row in states.chunks_exact(s) {
                 let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
                 writeln!(w, "{}", cells.join(","))?;

@@ -31,7 +31,7 @@
 use crate::error::InputError;
 use crate::io::numeric_csv::printable;
 use railmon_firmware::adxl355::Mounting as AxisMounting;
-use std::io::BufRead;
+use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 
 /// The columns, in their canonical order.
@@ -47,6 +47,10 @@ pub const COLUMNS: [&str; 7] = [
 const REQUIRED: usize = 5;
 /// The largest acceleration a row may hold, m/s² (a guard against units).
 pub const MAX_ACCEL_M_S2: f32 = 1.0e4;
+/// The longest line read, bytes (a row is under 200).
+pub const MAX_LINE_BYTES: usize = 4096;
+/// What an over-long line reads as: no row (a NUL starts no number).
+const OVERLONG: &str = "\u{0}";
 /// The highest speed a row may hold, km/h.
 pub const MAX_SPEED_KMH: f64 = crate::limits::SPEED_KMH.max;
 
@@ -157,14 +161,31 @@ impl RideReader {
     fn read_line(&mut self) -> Result<bool, InputError> {
         self.text.clear();
         let mut bytes = Vec::new();
-        let n = self
-            .input
+        // At most a line's worth: a file with no newlines is not held whole.
+        let n = (&mut self.input)
+            .take(MAX_LINE_BYTES as u64 + 1)
             .read_until(b'\n', &mut bytes)
             .map_err(|e| self.error(None, None, format!("cannot read: {e}")))?;
         if n == 0 {
             return Ok(false);
         }
         self.line += 1;
+        if bytes.len() > MAX_LINE_BYTES {
+            // The rest of the line is skipped; the text kept is no row.
+            let mut sink = Vec::new();
+            loop {
+                sink.clear();
+                let m = (&mut self.input)
+                    .take(MAX_LINE_BYTES as u64)
+                    .read_until(b'\n', &mut sink)
+                    .map_err(|e| self.error(None, None, format!("cannot read: {e}")))?;
+                if m == 0 || sink.last() == Some(&b'\n') {
+                    break;
+                }
+            }
+            self.text = OVERLONG.to_owned();
+            return Ok(true);
+        }
         if self.line == 1 && bytes.starts_with(b"\xEF\xBB\xBF") {
             bytes.drain(..3); // UTF-8 byte order mark
         }
@@ -316,6 +337,13 @@ impl RideReader {
 
     fn parse_row(&self, t: String) -> Result<Row, RowError> {
         let line = Some(self.line);
+        if t == OVERLONG {
+            return Err(malformed(self.error(
+                line,
+                None,
+                format!("a line of over {MAX_LINE_BYTES} bytes: not a row"),
+            )));
+        }
         let fields: Vec<&str> = t.split(',').map(str::trim).collect();
         if fields.len() != self.fields {
             return Err(malformed(self.error(
@@ -584,6 +612,16 @@ mod tests {
         r.next_row().unwrap();
         assert!(r.next_row().is_err());
         assert!(!r.rest_is_corrupt().unwrap());
+    }
+
+    #[test]
+    fn a_line_without_an_end_is_not_held_whole() {
+        let long = "1".repeat(20 * MAX_LINE_BYTES);
+        let e = rows(&format!("{HEAD}0,0,0,9.8,40\n{long}\n0.001,0,0,9.8,40\n")).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "r.csv:5: a line of over 4096 bytes: not a row"
+        );
     }
 
     #[test]

@@ -164,7 +164,7 @@ pub fn length_option(stop: Stop) -> &'static str {
 
 /// Distance wheelset 1 covers before the run stops, m, and the step count;
 /// refused up front when the steps or the memory the recording needs are
-/// over [`limits`](crate::limits).
+/// over [`limits`].
 pub fn run_length<const N: usize, const W: usize>(
     model: &Model<N, W>,
     track: &dyn RailProfile,
