@@ -11,8 +11,8 @@
 //! railmon-sim --benches` runs each once with a 5 s ride.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use railmon_sim::measured::analyse::{analyse, VehicleOption};
-use railmon_sim::measured::ride_csv::RideReader;
+use railmon_sim::ride::analyse::{analyse, VehicleOption};
+use railmon_sim::ride::ride_csv::RideReader;
 use std::f64::consts::PI;
 use std::io::Write;
 use std::time::Duration;

@@ -32,10 +32,10 @@ use railmon_firmware::replay::spi::{Fault as ReplayFault, NoDelay, ReplaySpi, Re
 use railmon_sim::comfort::analyse;
 use railmon_sim::comfort::file::AccelerationRecord;
 use railmon_sim::error::{Failure, InputError};
-use railmon_sim::measured::ride_csv::RideReader;
 use railmon_sim::plant::drive::{parse_stops, Drive};
 use railmon_sim::plant::faults::Fault;
 use railmon_sim::plant::speed::Speed;
+use railmon_sim::ride::ride_csv::RideReader;
 use railmon_sim::sensor::faults::InjectedFault;
 use railmon_sim::track::{
     generate, SyntheticKind, SyntheticSpec, TrackProfile, MAX_IRREGULARITY_M,

@@ -2,8 +2,8 @@
 
 use crate::error::{Failure, InputError};
 use crate::io::output_set::OutputSet;
-use crate::measured::analyse::{analyse, VehicleOption};
-use crate::measured::files::{summary, write_analysis, AnalysisSummary, FILES};
+use crate::ride::analyse::{analyse, VehicleOption};
+use crate::ride::files::{summary, write_analysis, AnalysisSummary, FILES};
 use clap::Args;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};

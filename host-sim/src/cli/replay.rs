@@ -73,7 +73,7 @@ pub fn replay(
         Recording::parse(bytes).map_err(|e| InputError::new(path, None, None, e.to_string()))?;
     let header = *recording.header();
     check_header(path, &header)?;
-    crate::measured::analyse::check_records(path, &recording)?;
+    crate::ride::analyse::check_records(path, &recording)?;
     let design = MonitorDesign::new(&board_config::monitor_config())
         .map_err(|e| Failure::Other(format!("the board's monitor design: {e}")))?;
     let mut reporter =

@@ -8,12 +8,12 @@ use crate::evaluation::score::{
     ComfortScore, SensorFaultScore, SuspensionScore, TrackScore, RECOVERY_HORIZON_S,
 };
 use crate::io::output::StreamedFile;
-use crate::measured::ride_csv::RideWriter;
 use crate::plant::drive::parse_stops;
 use crate::plant::faults::Fault;
 use crate::plant::speed::speed_from_kmh;
 use crate::plant::RailInterpolation;
 use crate::plant::RailProfile as _;
+use crate::ride::ride_csv::RideWriter;
 use crate::sensor::faults::InjectedFault;
 use crate::sensor::model::{Adxl355, Mounting, Range, SensorModel, ADXL355_DEFAULT_ODR_HZ};
 use crate::track::{TrackProfile, TrackSource};
