@@ -10,7 +10,8 @@
 //! [`dynamics`] (state space, modes, frequency responses); [`estimator`]
 //! (Kalman numerics, the scheduled observer); [`messages`] (what crosses the
 //! boundary: samples, events, frames); [`health`], [`track`], [`comfort`];
-//! and [`monitor`], the per-sample pipeline over all of them.
+//! and [`monitor`], the per-sample pipeline over all of them; [`line`]
+//! places the train on its line (chainage from odometry and stops).
 #![no_std]
 #![forbid(unsafe_code)]
 // Matrix algorithms read best with the indices of the textbooks they follow.
@@ -24,6 +25,7 @@ pub mod dynamics;
 pub mod estimator;
 pub mod health;
 pub mod linalg;
+pub mod line;
 pub mod messages;
 pub mod monitor;
 pub mod track;

@@ -13,6 +13,7 @@ pub mod error;
 pub mod evaluation;
 pub mod io;
 pub mod limits;
+pub mod line;
 pub mod plant;
 pub mod plot;
 pub mod ride;

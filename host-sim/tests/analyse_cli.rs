@@ -293,3 +293,66 @@ fn a_board_recording_analysed_gives_what_the_board_reports() {
         );
     }
 }
+
+/// Findings placed on the line: a ride with stops every 300 m analysed on
+/// a line whose stations are 300 m apart; every event carries the line,
+/// the track, its chainage (here the distance run, within the stop's
+/// metre and the locator's σ) and a position between the stations'.
+#[test]
+fn every_finding_of_a_ride_is_placed_on_the_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let ride = exported(dir.path());
+    let line = dir.path().join("line.toml");
+    let mut text = String::from(
+        "name = \"test\"\n[[line]]\nname = \"a\"\ntracks = [\"up\", \"down\"]\nstations = [\n",
+    );
+    for k in 0..4 {
+        text += &format!(
+            "  {{ name = \"S{k}\", chainage_m = {}, lat_deg = {}, lon_deg = 38.0 }},\n",
+            1000.0 + 300.0 * f64::from(k),
+            9.0 + 0.001 * f64::from(k)
+        );
+    }
+    text += "]\n";
+    std::fs::write(&line, text).unwrap();
+    let out = dir.path().join("a");
+    ok(&railmon(&[
+        "analyse",
+        ride.to_str().unwrap(),
+        "--line",
+        line.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]));
+    let placed = events(&out.join("events.jsonl"));
+    let sections: Vec<&serde_json::Value> =
+        placed.iter().filter(|e| e["kind"] == "section").collect();
+    assert!(sections.len() >= 20);
+    for e in &placed {
+        assert_eq!(e["line"], "a", "{e}");
+        assert_eq!(e["track"], "up");
+        let c = e["chainage_m"].as_f64().unwrap();
+        let d = e["distance_m"].as_f64().unwrap();
+        let sigma = e["chainage_uncertainty_m"].as_f64().unwrap();
+        assert!((c - (1000.0 + d)).abs() <= 3.0 + 3.0 * sigma, "{e}");
+        assert!(sigma < 10.0, "{e}");
+        if (1000.0..1900.0).contains(&c) {
+            assert!(e["lat_deg"].as_f64().is_some(), "{e}");
+        }
+    }
+    let csv = std::fs::read_to_string(out.join("sections.csv")).unwrap();
+    assert!(csv.contains("time_s,start_m,length_m,std_m,peak_m,settling,line,track,start_chainage_m,chainage_uncertainty_m"));
+    refused(
+        &railmon(&[
+            "analyse",
+            ride.to_str().unwrap(),
+            "--line",
+            line.to_str().unwrap(),
+            "--start",
+            "S9",
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "--start: no station 'S9' on line 'a'",
+    );
+}

@@ -2,9 +2,12 @@
 
 use crate::error::{Failure, InputError};
 use crate::io::output_set::OutputSet;
+use crate::line::file::Network;
+use crate::line::place::{place, Run as LineRun};
 use crate::ride::analyse::{analyse, VehicleOption};
 use crate::ride::files::{summary, write_analysis, AnalysisSummary, FILES};
 use clap::Args;
+use railmon_core::line::Direction;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -30,6 +33,56 @@ pub struct AnalyseArgs {
     /// Print each ride's summary.json on stdout (one JSON per line).
     #[arg(long)]
     pub json: bool,
+    /// Place every finding on the line: a line file (TOML; see
+    /// docs/measured-rides.md).
+    #[arg(long, value_name = "FILE")]
+    pub line: Option<PathBuf>,
+    /// The line of the file the rides run on (needed if it has several).
+    #[arg(long, value_name = "NAME", requires = "line")]
+    pub line_name: Option<String>,
+    /// The track: the line's first runs up its chainage, the others down
+    /// (default the first).
+    #[arg(long, value_name = "NAME", requires = "line")]
+    pub track: Option<String>,
+    /// The station the rides start at, standing (default the first station
+    /// up, the last down).
+    #[arg(long, value_name = "STATION", requires = "line")]
+    pub start: Option<String>,
+}
+
+/// The line, track and start the rides run on, from the options.
+fn line_run<'n>(args: &AnalyseArgs, network: &'n Network) -> Result<LineRun<'n>, InputError> {
+    let line = network.line(args.line_name.as_deref(), "--line-name")?;
+    let track = match &args.track {
+        Some(t) if !line.tracks.contains(t) => {
+            return Err(InputError::option(
+                "--track",
+                format!(
+                    "no track '{t}' on line '{}' (tracks: {})",
+                    line.name,
+                    line.tracks.join(", ")
+                ),
+            ))
+        }
+        Some(t) => t.clone(),
+        None => line.tracks[0].clone(),
+    };
+    let direction = if track == line.tracks[0] {
+        Direction::Up
+    } else {
+        Direction::Down
+    };
+    let start_m = match (&args.start, direction) {
+        (Some(name), _) => line.station(name, "--start")?.chainage_m,
+        (None, Direction::Up) => line.stations[0].chainage_m,
+        (None, Direction::Down) => line.stations[line.stations.len() - 1].chainage_m,
+    };
+    Ok(LineRun {
+        line,
+        track,
+        direction,
+        start_m,
+    })
 }
 
 /// The ride files named: files as given, folders' *.csv in name order.
@@ -98,6 +151,7 @@ fn one(
     ride: &Path,
     target: &Path,
     vehicle: &VehicleOption,
+    line: Option<&LineRun>,
     progress: bool,
 ) -> Result<AnalysisSummary, Failure> {
     let inputs: Vec<&Path> = std::iter::once(ride)
@@ -106,7 +160,8 @@ fn one(
     let set = OutputSet::begin(target, "--out", &inputs)?;
     let analysed = analyse(ride, vehicle, progress)?;
     let s = summary(&analysed);
-    write_analysis(set.path(), &analysed, &s)?;
+    let places = line.map(|l| place(l, &analysed.motion, &analysed.events));
+    write_analysis(set.path(), &analysed, &s, places.as_deref())?;
     set.commit()?;
     Ok(s)
 }
@@ -122,10 +177,12 @@ pub fn run(args: &AnalyseArgs) -> Result<(), Failure> {
     };
     let progress =
         files.len() == 1 && !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let network = args.line.as_deref().map(Network::read).transpose()?;
+    let line = network.as_ref().map(|n| line_run(args, n)).transpose()?;
     let results: Vec<Result<AnalysisSummary, Failure>> = files
         .par_iter()
         .zip(&targets)
-        .map(|(ride, target)| one(ride, target, &vehicle, progress))
+        .map(|(ride, target)| one(ride, target, &vehicle, line.as_ref(), progress))
         .collect();
     let mut failed = Vec::new();
     for ((ride, target), result) in files.iter().zip(&targets).zip(results) {

@@ -76,7 +76,13 @@ pub struct AnalysedRide {
     pub stopped: Option<Stopped>,
     pub counters: Counters,
     pub suspension_scored_m: f32,
+    /// The train's motion every [`MOTION_STEP_S`]: time, the monitor's
+    /// odometry and the speed (what placing on the line runs on).
+    pub motion: Vec<(f64, f64, f32)>,
 }
+
+/// How often the motion is kept, s (a stop lasts seconds).
+pub const MOTION_STEP_S: f64 = 0.5;
 
 /// Analyses the ride file at `path`.
 pub fn analyse(
@@ -322,6 +328,7 @@ struct Run<'m, 'd> {
     /// Sum of z over the first second, and its count.
     gravity: (f64, usize),
     header_line: usize,
+    motion: Vec<(f64, f64, f32)>,
 }
 
 impl<'m, 'd> Run<'m, 'd> {
@@ -339,6 +346,7 @@ impl<'m, 'd> Run<'m, 'd> {
             speed_unknown: 0,
             gravity: (0.0, 0),
             header_line,
+            motion: Vec::new(),
         }
     }
 
@@ -374,6 +382,7 @@ impl<'m, 'd> Run<'m, 'd> {
             gaps: self.gaps,
             speed_unknown_samples: self.speed_unknown,
             stopped,
+            motion: self.motion,
         })
     }
 
@@ -431,7 +440,12 @@ impl<'m, 'd> Run<'m, 'd> {
             self.check_gravity(path)?;
         }
         self.samples += 1;
-        if self.monitor.push(sample).estimated {
+        let estimated = self.monitor.push(sample).estimated;
+        if self.motion.last().is_none_or(|m| t - m.0 >= MOTION_STEP_S) {
+            self.motion
+                .push((t, self.monitor.distance_m(), sample.speed_m_s));
+        }
+        if estimated {
             self.points.push(Point::new(self.monitor.estimate(), None));
         }
         self.drain();

@@ -7,8 +7,9 @@
 
 use super::analyse::{AnalysedRide, Gaps, Stopped};
 use crate::error::Failure;
-use crate::evaluation::ride_files::{segments, write_events, write_segments};
+use crate::evaluation::ride_files::{event_json, segments, write_events, write_segments};
 use crate::io::output::{write_file, write_json};
+use crate::line::place::Place;
 use crate::plot::{write_png, Chart};
 use railmon_core::messages::event::EventKind;
 use railmon_core::track::STRETCH_SETTLE_M;
@@ -185,6 +186,7 @@ pub fn write_analysis(
     dir: &Path,
     ride: &AnalysedRide,
     summary: &AnalysisSummary,
+    places: Option<&[Place]>,
 ) -> Result<(), Failure> {
     crate::io::output::create_dir(dir)?;
     let segs = segments(&ride.points, &ride.events);
@@ -220,16 +222,44 @@ pub fn write_analysis(
         Ok(())
     })?;
     write_segments(&dir.join("segments.csv"), &ride.points, &segs, 0.0)?;
-    write_events(&dir.join("events.jsonl"), &ride.events, 0.0)?;
+    match places {
+        None => write_events(&dir.join("events.jsonl"), &ride.events, 0.0)?,
+        // Each event with its place on the line.
+        Some(places) => write_file(&dir.join("events.jsonl"), |w| {
+            for (e, place) in ride.events.iter().zip(places) {
+                let mut v = event_json(e, 0.0);
+                if let (Some(obj), Ok(serde_json::Value::Object(p))) =
+                    (v.as_object_mut(), serde_json::to_value(place))
+                {
+                    obj.extend(p);
+                }
+                writeln!(w, "{v}")?;
+            }
+            Ok(())
+        })?,
+    }
     let secs = sections(ride);
     write_file(&dir.join("sections.csv"), |w| {
         writeln!(
             w,
             "# railmon analyse: the monitor's D1 (3-25 m) longitudinal level sections (EN 13848-5): start and length m, standard deviation and largest |D1| m; settling 1 where not yet trusted"
         )?;
-        writeln!(w, "time_s,start_m,length_m,std_m,peak_m,settling")?;
-        for s in &secs {
-            writeln!(
+        // The sections' places, in the sections' order.
+        let section_places: Vec<&Place> = places
+            .into_iter()
+            .flatten()
+            .zip(&ride.events)
+            .filter(|(_, e)| matches!(e.kind, EventKind::Section { .. }))
+            .map(|(p, _)| p)
+            .collect();
+        let placed = !section_places.is_empty();
+        write!(w, "time_s,start_m,length_m,std_m,peak_m,settling")?;
+        if placed {
+            write!(w, ",line,track,start_chainage_m,chainage_uncertainty_m")?;
+        }
+        writeln!(w)?;
+        for (k, s) in secs.iter().enumerate() {
+            write!(
                 w,
                 "{},{},{},{:e},{:e},{}",
                 s.time_s,
@@ -239,6 +269,17 @@ pub fn write_analysis(
                 s.peak_m,
                 u8::from(s.settling)
             )?;
+            if let Some(p) = section_places.get(k) {
+                write!(
+                    w,
+                    ",{},{},{:.1},{:.1}",
+                    p.line,
+                    p.track,
+                    p.start_chainage_m.unwrap_or(p.chainage_m),
+                    p.chainage_uncertainty_m
+                )?;
+            }
+            writeln!(w)?;
         }
         Ok(())
     })?;

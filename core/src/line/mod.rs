@@ -1,0 +1,355 @@
+//! Where the train is on its line: chainage from its own odometry (the
+//! monitor's distance, the integral of the speed it is given), re-anchored
+//! at every stop that matches a station, with the odometer's scale learnt
+//! between anchors.
+//!
+//! A speed signal from the wheels is off by the wheel's wear (a worn wheel
+//! turns more often per metre: a 2 % smaller diameter reads 2 % fast), so
+//! odometry alone drifts by a per cent of the distance run. A tram stops at
+//! every station at the platform's stopping mark, within about a metre; a
+//! stop whose predicted chainage lies within the prediction's uncertainty of
+//! a station is that station: the chainage is re-anchored there, and the
+//! ratio of the stations' spacing to the odometry run between them is a
+//! measurement of the odometer's scale, combined with the estimate so far by
+//! its inverse variance (a 1-D least squares, e.g. Groves, *Principles of
+//! GNSS, Inertial, and Multisensor Integrated Navigation Systems*, 2013,
+//! ch. 3). A stop that matches no station (a signal) anchors nothing.
+//!
+//! No heap: the stations are the caller's slice, chainages ascending.
+
+/// Slower than this the train stands, m/s.
+pub const STANDSTILL_M_S: f32 = 0.3;
+/// Standing this long is a stop, s (not a crawl through a speed check).
+pub const STOP_DWELL_S: f64 = 3.0;
+/// How far from its stopping mark a tram stops, m (1σ): a driver's
+/// accuracy at a platform.
+pub const STOP_SIGMA_M: f64 = 1.0;
+/// The odometer's scale before any anchor, as a fraction (1σ): wheel wear
+/// between re-profilings changes a light-rail wheel's diameter by a few
+/// per cent.
+pub const SCALE_SIGMA: f64 = 0.02;
+/// The nearest station anchors a stop within this many σ of the prediction
+/// (and at least [`MIN_WINDOW_M`]).
+pub const MATCH_SIGMAS: f64 = 3.0;
+/// The smallest match window, m.
+pub const MIN_WINDOW_M: f64 = 15.0;
+
+/// Which way along the chainage the train runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum Direction {
+    /// Chainage increases.
+    Up,
+    /// Chainage decreases.
+    Down,
+}
+
+impl Direction {
+    const fn sign(self) -> f64 {
+        match self {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        }
+    }
+}
+
+/// Chainage from odometry, re-anchored at station stops.
+#[derive(Clone, Debug)]
+pub struct Locator<'s> {
+    stations: &'s [f64],
+    sign: f64,
+    anchor_odo_m: f64,
+    anchor_m: f64,
+    anchor_sigma_m: f64,
+    scale: f64,
+    scale_sigma: f64,
+    /// The last station anchored: its index and the odometry there.
+    last_station: Option<(usize, f64)>,
+    /// Since when the train stands (time, odometry), if it does.
+    standing: Option<(f64, f64)>,
+    /// This standstill has been judged already.
+    judged: bool,
+    anchors: u32,
+}
+
+impl<'s> Locator<'s> {
+    /// A locator that starts at `start_m` (known to `start_sigma_m`, 1σ),
+    /// running `direction`, on a line of `stations` (chainages, m,
+    /// ascending).
+    pub fn new(
+        stations: &'s [f64],
+        start_m: f64,
+        start_sigma_m: f64,
+        direction: Direction,
+    ) -> Self {
+        let mut l = Self {
+            stations,
+            sign: direction.sign(),
+            anchor_odo_m: 0.0,
+            anchor_m: start_m,
+            anchor_sigma_m: start_sigma_m,
+            scale: 1.0,
+            scale_sigma: SCALE_SIGMA,
+            last_station: None,
+            standing: None,
+            judged: false,
+            anchors: 0,
+        };
+        // A ride that starts at a station (within 3σ) has it as its first
+        // anchor: the odometer's scale is learnt from the next one.
+        l.last_station = l
+            .nearest(start_m)
+            .filter(|&i| (stations[i] - start_m).abs() <= MATCH_SIGMAS * start_sigma_m)
+            .map(|i| (i, 0.0));
+        l
+    }
+
+    /// Starts with an odometer scale known from before (the board keeps the
+    /// last ride's: wheel wear changes it by far less in a day than
+    /// [`SCALE_SIGMA`]).
+    pub fn with_scale(mut self, scale: f64, sigma: f64) -> Self {
+        if scale.is_finite() && scale > 0.0 && sigma.is_finite() && sigma > 0.0 {
+            self.scale = scale;
+            self.scale_sigma = sigma;
+        }
+        self
+    }
+
+    /// The chainage at odometry `odo_m` and its uncertainty (1σ), m.
+    pub fn chainage(&self, odo_m: f64) -> (f64, f64) {
+        let run = odo_m - self.anchor_odo_m;
+        let c = self.anchor_m + self.sign * self.scale * run;
+        let s = libm::sqrt(self.anchor_sigma_m * self.anchor_sigma_m + sq(self.scale_sigma * run));
+        (c, s)
+    }
+
+    /// The odometer's scale (true metres per odometer metre) and its 1σ.
+    pub fn scale(&self) -> (f64, f64) {
+        (self.scale, self.scale_sigma)
+    }
+
+    /// Stations anchored so far.
+    pub fn anchors(&self) -> u32 {
+        self.anchors
+    }
+
+    /// One step: the time, the odometry and the speed. Returns the index of
+    /// the station the train has just been anchored at, if it has.
+    pub fn update(&mut self, time_s: f64, odo_m: f64, speed_m_s: f32) -> Option<usize> {
+        if !(time_s.is_finite() && odo_m.is_finite()) {
+            return None;
+        }
+        if speed_m_s.is_nan() || speed_m_s.abs() >= STANDSTILL_M_S {
+            self.standing = None;
+            self.judged = false;
+            return None;
+        }
+        let (since, at_odo) = *self.standing.get_or_insert((time_s, odo_m));
+        if self.judged || time_s - since < STOP_DWELL_S {
+            return None;
+        }
+        self.judged = true;
+        self.anchor_at_stop(at_odo)
+    }
+
+    fn anchor_at_stop(&mut self, odo_m: f64) -> Option<usize> {
+        let (predicted, sigma) = self.chainage(odo_m);
+        let nearest = self.nearest(predicted)?;
+        let station_m = self.stations[nearest];
+        let window = (MATCH_SIGMAS * sigma).max(MIN_WINDOW_M);
+        if (station_m - predicted).abs() > window {
+            return None; // a stop between stations
+        }
+        if let Some((prev, prev_odo)) = self.last_station {
+            let run = odo_m - prev_odo;
+            if prev != nearest && run.abs() > 1.0 {
+                // The stations' spacing over the odometry between them.
+                let measured = (station_m - self.stations[prev]).abs() / run.abs();
+                let m_sigma = core::f64::consts::SQRT_2 * STOP_SIGMA_M / run.abs();
+                let (w_est, w_meas) = (1.0 / sq(self.scale_sigma), 1.0 / sq(m_sigma));
+                self.scale = (w_est * self.scale + w_meas * measured) / (w_est + w_meas);
+                self.scale_sigma = libm::sqrt(1.0 / (w_est + w_meas));
+            }
+        }
+        self.anchor_odo_m = odo_m;
+        self.anchor_m = station_m;
+        self.anchor_sigma_m = STOP_SIGMA_M;
+        self.last_station = Some((nearest, odo_m));
+        self.anchors += 1;
+        Some(nearest)
+    }
+
+    fn nearest(&self, chainage_m: f64) -> Option<usize> {
+        let i = self.stations.partition_point(|&s| s < chainage_m);
+        [i.checked_sub(1), (i < self.stations.len()).then_some(i)]
+            .into_iter()
+            .flatten()
+            .min_by(|&a, &b| {
+                (self.stations[a] - chainage_m)
+                    .abs()
+                    .total_cmp(&(self.stations[b] - chainage_m).abs())
+            })
+    }
+}
+
+fn sq(x: f64) -> f64 {
+    x * x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::vec::Vec;
+
+    /// A 17 km line with stations 0.7–0.9 km apart, AALRT's shape.
+    fn stations() -> Vec<f64> {
+        let mut v = Vec::new();
+        let mut c = 0.0;
+        let mut k = 0u32;
+        while c < 17_000.0 {
+            v.push(c);
+            c += 700.0 + f64::from((k * 37) % 201);
+            k += 1;
+        }
+        v
+    }
+
+    /// A ride along `stations` at 40 km/h, stopping 20 s at each within a
+    /// pseudo-random ±1.5 m of its mark (and at `signal_stop_m`, if given),
+    /// with an odometer reading `1 + scale_error` times the truth. Returns
+    /// the largest chainage error before the first station and after it,
+    /// the largest error in σ, and the anchors.
+    fn ride(
+        stations: &[f64],
+        scale_error: f64,
+        signal_stop_m: Option<f64>,
+    ) -> (f64, f64, f64, u32) {
+        let dt = 0.01f64;
+        let v = 40.0f64 / 3.6;
+        let mut loc = Locator::new(stations, 0.0, STOP_SIGMA_M, Direction::Up);
+        let (mut truth, mut odo, mut t) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut first_leg, mut after, mut worst_sigmas) = (0.0f64, 0.0f64, 0.0f64);
+        let mut stops: Vec<f64> = stations[1..]
+            .iter()
+            .enumerate()
+            .map(|(k, &s)| s + 1.5 * (((k * 7919) % 13) as f64 / 6.0 - 1.0))
+            .collect();
+        if let Some(x) = signal_stop_m {
+            stops.push(x);
+            stops.sort_by(f64::total_cmp);
+        }
+        for &stop in &stops {
+            // Cruise to the stop, then stand.
+            while truth < stop {
+                let step = (v * dt).min(stop - truth);
+                truth += step;
+                odo += step * (1.0 + scale_error);
+                t += dt;
+                loc.update(t, odo, (v * (1.0 + scale_error)) as f32);
+                let (c, s) = loc.chainage(odo);
+                let err = (c - truth).abs();
+                if loc.anchors() == 0 {
+                    first_leg = first_leg.max(err);
+                } else {
+                    after = after.max(err);
+                }
+                worst_sigmas = worst_sigmas.max(err / s);
+            }
+            for _ in 0..2000 {
+                t += dt;
+                loc.update(t, odo, 0.0);
+            }
+        }
+        (first_leg, after, worst_sigmas, loc.anchors())
+    }
+
+    #[test]
+    fn a_1_percent_odometer_error_stays_within_5_m_after_the_first_station() {
+        let st = stations();
+        assert!(st.len() > 19, "{}", st.len());
+        for e in [0.01, -0.01, 0.02] {
+            let (first_leg, after, sigmas, anchors) = ride(&st, e, None);
+            std::eprintln!(
+                "scale error {e}: first leg {first_leg:.2} m, after {after:.2} m, {sigmas:.2}σ"
+            );
+            assert_eq!(anchors as usize, st.len() - 1, "every station anchored");
+            // Before the first station the scale is unknown: e × the leg.
+            assert!(first_leg <= e.abs() * (st[1] + 2.0), "{e}: {first_leg} m");
+            assert!(after <= 5.0, "{e}: {after} m after the first station");
+            assert!(
+                sigmas < 3.0,
+                "{e}: the uncertainty covers the error: {sigmas}σ"
+            );
+        }
+    }
+
+    #[test]
+    fn the_scale_is_learnt_and_the_error_after_the_first_stations_is_under_3_m() {
+        let st = stations();
+        // Start the locator at the second station with the scale learnt
+        // over the first leg: feed the first leg, then measure the rest.
+        let mut loc = Locator::new(&st, 0.0, STOP_SIGMA_M, Direction::Up);
+        let e = 0.01;
+        let (mut odo, mut t, mut truth, mut worst) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+        for (k, &s) in st.iter().enumerate().skip(1) {
+            let stop = s + if k % 2 == 0 { 1.0 } else { -1.0 };
+            while truth < stop {
+                let step = (0.1f64).min(stop - truth);
+                truth += step;
+                odo += step * (1.0 + e);
+                t += 0.01;
+                loc.update(t, odo, 11.0);
+                if k >= 3 {
+                    worst = worst.max((loc.chainage(odo).0 - truth).abs());
+                }
+            }
+            for _ in 0..500 {
+                t += 0.01;
+                loc.update(t, odo, 0.0);
+            }
+        }
+        let (scale, sigma) = loc.scale();
+        assert!((scale - 1.0 / (1.0 + e)).abs() < 3e-4, "{scale} ± {sigma}");
+        assert!(worst < 3.0, "{worst} m");
+    }
+
+    #[test]
+    fn a_stop_between_stations_anchors_nothing() {
+        let st = stations();
+        let (_, after, _, anchors) = ride(&st, 0.01, Some(st[5] + 350.0));
+        assert_eq!(anchors as usize, st.len() - 1);
+        assert!(after <= 5.0, "{after}");
+    }
+
+    #[test]
+    fn a_scale_kept_from_the_last_ride_holds_the_first_leg_too() {
+        let st = stations();
+        let e = 0.01;
+        let mut loc = Locator::new(&st, 0.0, STOP_SIGMA_M, Direction::Up)
+            .with_scale(1.0 / (1.0 + e) * (1.0 + 5e-4), 1e-3);
+        let odo = st[1] * (1.0 + e);
+        let (c, s) = loc.chainage(odo);
+        assert!((c - st[1]).abs() < 1.0 && s < 1.5, "{c} ± {s}");
+        assert!(loc.update(0.0, odo, 0.0).is_none());
+    }
+
+    #[test]
+    fn a_train_running_down_the_line_counts_chainage_down() {
+        let st = stations();
+        let end = *st.last().unwrap();
+        let mut loc = Locator::new(&st, end, 1.0, Direction::Down);
+        loc.update(0.0, 0.0, 11.0);
+        let (c, _) = loc.chainage(500.0);
+        assert!((c - (end - 500.0)).abs() < 1e-9);
+        // Stand 5 s near the next station down.
+        let next = st[st.len() - 2];
+        let odo = end - next + 4.0;
+        for k in 0..=500 {
+            assert_eq!(
+                loc.update(100.0 + f64::from(k) * 0.01, odo, 0.0).is_some(),
+                k == 300
+            );
+        }
+        assert!((loc.chainage(odo).0 - next).abs() < 1e-9);
+    }
+}

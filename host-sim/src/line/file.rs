@@ -1,0 +1,268 @@
+//! Line files: a network's lines, their tracks and stations, in TOML.
+//!
+//! ```toml
+//! name = "AALRT (illustrative)"
+//! [[line]]
+//! name = "east-west"
+//! tracks = ["up", "down"]          # up: chainage increases
+//! stations = [
+//!   { name = "Ayat", chainage_m = 0.0, lat_deg = 9.0207, lon_deg = 38.8867 },
+//!   { name = "CMC", chainage_m = 820.0 },
+//! ]
+//! alignment = [[9.0207, 38.8867, 0.0], [9.0190, 38.8800, 760.0]]  # optional: lat, lon, chainage
+//! ```
+//!
+//! Chainage in metres along the line, stations in ascending chainage;
+//! positions in degrees (WGS 84), optional. Errors name the file, the line
+//! and what is wrong.
+
+use crate::error::InputError;
+use serde::Deserialize;
+use std::path::Path;
+
+/// A network of lines.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Network {
+    pub name: String,
+    /// The file's data are an illustration, not a survey.
+    #[serde(default)]
+    pub illustrative: bool,
+    #[serde(rename = "line")]
+    pub lines: Vec<Line>,
+}
+
+/// One line: its stations along its chainage.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Line {
+    pub name: String,
+    /// Track names; the first runs up (chainage increasing).
+    #[serde(default = "default_tracks")]
+    pub tracks: Vec<String>,
+    pub stations: Vec<Station>,
+    /// Points (lat, lon, chainage) between the stations, if known.
+    #[serde(default)]
+    pub alignment: Vec<[f64; 3]>,
+}
+
+fn default_tracks() -> Vec<String> {
+    vec!["up".into(), "down".into()]
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Station {
+    pub name: String,
+    pub chainage_m: f64,
+    pub lat_deg: Option<f64>,
+    pub lon_deg: Option<f64>,
+}
+
+impl Network {
+    /// Reads and checks `path`.
+    pub fn read(path: &Path) -> Result<Self, InputError> {
+        crate::limits::check_input_file(path)?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
+        Self::parse(path, &text)
+    }
+
+    /// Parses `text` as if read from `path`.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, InputError> {
+        let n: Network = toml_edit::de::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            InputError::new(path, line, None, e.message().trim().to_owned())
+        })?;
+        let bad = |why: String| InputError::new(path, None, None, why);
+        if n.lines.is_empty() {
+            return Err(bad("no [[line]]".into()));
+        }
+        for l in &n.lines {
+            let at = |why: String| bad(format!("line '{}': {why}", l.name));
+            if l.stations.len() < 2 {
+                return Err(at("needs two stations or more".into()));
+            }
+            if l.tracks.is_empty() {
+                return Err(at("needs a track".into()));
+            }
+            for s in &l.stations {
+                if !(s.chainage_m.is_finite()
+                    && s.chainage_m.abs() <= crate::limits::MAX_TRACK_DISTANCE_M)
+                {
+                    return Err(at(format!(
+                        "station '{}': chainage {} m",
+                        s.name, s.chainage_m
+                    )));
+                }
+                match (s.lat_deg, s.lon_deg) {
+                    (Some(lat), Some(lon))
+                        if (-90.0..=90.0).contains(&lat) && (-180.0..=180.0).contains(&lon) => {}
+                    (None, None) => {}
+                    _ => {
+                        return Err(at(format!(
+                            "station '{}': lat_deg and lon_deg come together, in range",
+                            s.name
+                        )))
+                    }
+                }
+            }
+            for w in l.stations.windows(2) {
+                if w[1].chainage_m <= w[0].chainage_m {
+                    return Err(at(format!(
+                        "station '{}' at {} m does not follow '{}' at {} m: chainages must increase",
+                        w[1].name, w[1].chainage_m, w[0].name, w[0].chainage_m
+                    )));
+                }
+            }
+            if !l.alignment.iter().flatten().all(|v| v.is_finite()) {
+                return Err(at("alignment values must be finite numbers".into()));
+            }
+            for w in l.alignment.windows(2) {
+                if w[1][2] <= w[0][2] {
+                    return Err(at("alignment chainages must increase".into()));
+                }
+            }
+        }
+        Ok(n)
+    }
+
+    /// The line `name`, or the only one.
+    pub fn line(&self, name: Option<&str>, option: &str) -> Result<&Line, InputError> {
+        let names = || {
+            self.lines
+                .iter()
+                .map(|l| l.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        match name {
+            Some(n) => self.lines.iter().find(|l| l.name == n).ok_or_else(|| {
+                InputError::option(option, format!("no line '{n}' (lines: {})", names()))
+            }),
+            None if self.lines.len() == 1 => Ok(&self.lines[0]),
+            None => Err(InputError::option(
+                option,
+                format!("the file has several lines: name one ({})", names()),
+            )),
+        }
+    }
+}
+
+impl Line {
+    /// The stations' chainages, ascending.
+    pub fn chainages(&self) -> Vec<f64> {
+        self.stations.iter().map(|s| s.chainage_m).collect()
+    }
+
+    /// The station named `name`.
+    pub fn station(&self, name: &str, option: &str) -> Result<&Station, InputError> {
+        self.stations
+            .iter()
+            .find(|s| s.name == name)
+            .ok_or_else(|| {
+                InputError::option(
+                    option,
+                    format!("no station '{name}' on line '{}'", self.name),
+                )
+            })
+    }
+
+    /// Latitude and longitude at `chainage_m`, where known: linear between
+    /// the nearest known points (stations with positions and the
+    /// alignment's), none beyond them.
+    pub fn position(&self, chainage_m: f64) -> Option<(f64, f64)> {
+        let mut pts: Vec<[f64; 3]> = self
+            .stations
+            .iter()
+            .filter_map(|s| Some([s.lat_deg?, s.lon_deg?, s.chainage_m]))
+            .chain(self.alignment.iter().copied())
+            .collect();
+        pts.sort_by(|a, b| a[2].total_cmp(&b[2]));
+        let i = pts.partition_point(|p| p[2] <= chainage_m);
+        if i == 0 || i == pts.len() {
+            return None;
+        }
+        let (a, b) = (pts[i - 1], pts[i]);
+        let t = (chainage_m - a[2]) / (b[2] - a[2]);
+        Some((a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TWO: &str = r#"
+name = "test"
+[[line]]
+name = "a"
+stations = [
+  { name = "S0", chainage_m = 0.0, lat_deg = 9.0, lon_deg = 38.0 },
+  { name = "S1", chainage_m = 800.0 },
+  { name = "S2", chainage_m = 1600.0, lat_deg = 9.01, lon_deg = 38.02 },
+]
+"#;
+
+    #[test]
+    fn a_line_file_reads_and_places_positions_between_known_points() {
+        let n = Network::parse(Path::new("l.toml"), TWO).unwrap();
+        let l = n.line(None, "--line").unwrap();
+        assert_eq!(l.chainages(), [0.0, 800.0, 1600.0]);
+        assert_eq!(l.tracks, ["up", "down"]);
+        let (lat, lon) = l.position(400.0).unwrap();
+        assert!((lat - 9.0025).abs() < 1e-12 && (lon - 38.005).abs() < 1e-12);
+        assert!(l.position(-1.0).is_none());
+        assert!(l.station("S3", "--start").is_err());
+    }
+
+    #[test]
+    fn bad_line_files_are_named() {
+        for (text, want) in [
+            ("name = 1", "l.toml:1:"),
+            (
+                &TWO.replace("800.0", "1700.0"),
+                "station 'S2' at 1600 m does not follow 'S1'",
+            ),
+            (
+                &TWO.replace("name = \"test\"", "name = \"test\"\ncolour = 3"),
+                "unknown field `colour`",
+            ),
+            (
+                &TWO.replace(", lat_deg = 9.01", ""),
+                "lat_deg and lon_deg come together",
+            ),
+        ] {
+            let e = Network::parse(Path::new("l.toml"), text)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(want), "{want:?} not in {e}");
+        }
+    }
+
+    #[test]
+    fn the_shipped_illustrative_network_reads() {
+        let text = include_str!("../../data/lines/aalrt-illustrative.toml");
+        let n = Network::parse(Path::new("aalrt-illustrative.toml"), text).unwrap();
+        assert!(n.illustrative);
+        assert_eq!(n.lines.len(), 2);
+        for l in &n.lines {
+            let c = l.chainages();
+            let length = c[c.len() - 1] - c[0];
+            assert!(
+                (15_000.0..19_000.0).contains(&length),
+                "{}: {length} m",
+                l.name
+            );
+            assert!(
+                c.windows(2)
+                    .all(|w| (600.0..=1000.0).contains(&(w[1] - w[0]))),
+                "{}",
+                l.name
+            );
+            assert!(l.position(c[1] + 10.0).is_some());
+        }
+    }
+}

@@ -1,0 +1,5 @@
+//! The line a ride runs on: line files ([`file`]) and findings placed at
+//! their chainage ([`place`]) by core's locator.
+
+pub mod file;
+pub mod place;
