@@ -10,7 +10,7 @@
 //! [`dynamics`] (state space, modes, frequency responses); [`estimator`]
 //! (Kalman numerics, the scheduled observer); [`messages`] (what crosses the
 //! boundary: samples, events, frames); [`health`], [`track`], [`comfort`];
-//! and [`monitor`], the per-sample pipeline over all of them; [`line`]
+//! and [`monitor`], the per-sample pipeline over all of them; [`line`](mod@line)
 //! places the train on its line (chainage from odometry and stops).
 #![no_std]
 #![forbid(unsafe_code)]

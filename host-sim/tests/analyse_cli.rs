@@ -356,3 +356,55 @@ fn every_finding_of_a_ride_is_placed_on_the_line() {
         "--start: no station 'S9' on line 'a'",
     );
 }
+
+/// A tram driven along a line (stopping at its stations) with a 1 % speed
+/// error: every event placed, within 1 % of the first leg before the first
+/// stop and within 1 m after it, scored against the true chainage.
+#[test]
+fn a_tram_driven_along_a_line_is_placed_against_its_true_chainage() {
+    let dir = tempfile::tempdir().unwrap();
+    let line = dir.path().join("line.toml");
+    std::fs::write(
+        &line,
+        "name = \"t\"\n[[line]]\nname = \"a\"\nstations = [\n  { name = \"A\", chainage_m = 500.0 },\n  { name = \"B\", chainage_m = 820.0 },\n  { name = \"C\", chainage_m = 1150.0 },\n]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("m");
+    let o = railmon(&[
+        "monitor",
+        "--synthetic",
+        "fra:5,track_length=700,seed=3",
+        "--speed",
+        "40",
+        "--line",
+        line.to_str().unwrap(),
+        "--speed-scale-error",
+        "1",
+        "--stops",
+        "300:10",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    ok(&o);
+    let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &s["line_placement"];
+    assert!(p["events"].as_u64().unwrap() >= 20, "{p}");
+    assert!(
+        p["max_error_m"].as_f64().unwrap() <= 0.01 * 320.0 + 0.5,
+        "{p}"
+    );
+    assert!(
+        p["max_error_after_first_stop_m"].as_f64().unwrap() <= 1.0,
+        "{p}"
+    );
+    assert!(p["max_error_sigmas"].as_f64().unwrap() <= 3.0, "{p}");
+    assert!(
+        s["sensor_fault_events"].as_array().unwrap().is_empty(),
+        "{s}"
+    );
+    for e in events(&out.join("events.jsonl")) {
+        let c = e["chainage_m"].as_f64().unwrap();
+        assert!((500.0..=1200.0).contains(&c), "{e}");
+    }
+}

@@ -202,13 +202,22 @@ fn track_spec_errors_are_one_clear_line() {
             "amplitude=0.2: must be from 0 to 0.1 m",
         ),
         ("sine:amplitude=-0.001", "amplitude=-0.001"),
-        ("sine:wavelength=0", "wavelength=0: must be a positive"),
+        (
+            "sine:wavelength=0",
+            "wavelength=0: 0 m is outside the accepted 0.01 to 1000 m",
+        ),
         (
             "sine:wavelength=0.1,spacing=0.25",
             "shorter than twice spacing",
         ),
-        ("sine:length=-5", "length=-5: must be a positive"),
-        ("sine:spacing=0", "spacing=0: must be a positive"),
+        (
+            "sine:length=-5",
+            "length=-5: -5 m is outside the accepted 0.01 to 1e6 m",
+        ),
+        (
+            "sine:spacing=0",
+            "spacing=0: 0 m is outside the accepted 0.001 to 100 m",
+        ),
         ("sine:wavelength=abc", "wavelength=abc: not a finite number"),
         ("sine:wavelength=inf", "not a finite number"),
         ("sine:color=red", "unknown key 'color'"),
@@ -231,8 +240,10 @@ fn track_spec_errors_are_one_clear_line() {
         ),
         ("fra:3,max_wavelength=5000", "at most 1000 m"),
         ("fra:3,seed=-1", "seed=-1: must be a whole number"),
-        ("fra:3,length=1e9", "over railmon's"),
-        ("fra:3,spacing=2000", "fewer than two points"),
+        ("fra:3,length=1e9", "length=1e9: 1e9 m is outside"),
+        ("fra:3,length=1e6", "over railmon's"),
+        ("fra:3,spacing=2000", "spacing=2000: 2000 m is outside"),
+        ("fra:3,spacing=90,length=50", "fewer than two points"),
     ] {
         let e = SyntheticSpec::parse(text).expect_err(text);
         let shown = e.to_string();

@@ -73,6 +73,9 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         distance: None,
         rail: Default::default(),
         export_ride: None,
+        line: None,
+        line_name: None,
+        speed_scale_error_pct: 0.0,
     };
     let result = monitor(&ride, std::io::IsTerminal::is_terminal(&std::io::stderr()))?;
     write_outputs(&set.path().join("monitor"), &result)?;

@@ -66,6 +66,18 @@ pub struct MonitorArgs {
     /// input `railmon analyse` takes.
     #[arg(long, value_name = "FILE")]
     pub export_ride: Option<PathBuf>,
+    /// Drive along a line (a line file), stopping at every station (dwell
+    /// and braking from --stops, else 20 s at 1 m/s²), and place every
+    /// event on it, scored against the true chainage.
+    #[arg(long, value_name = "FILE")]
+    pub line: Option<PathBuf>,
+    /// The file's line, if it has several.
+    #[arg(long, value_name = "NAME", requires = "line")]
+    pub line_name: Option<String>,
+    /// The speed the monitor is given is off by this, % (a worn wheel's
+    /// odometer reads fast).
+    #[arg(long, value_name = "PCT", default_value_t = 0.0)]
+    pub speed_scale_error: f64,
     /// Print summary.json on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -88,6 +100,9 @@ impl MonitorArgs {
             distance: self.distance,
             rail: self.rail,
             export_ride: self.export_ride.clone(),
+            line: self.line.clone(),
+            line_name: self.line_name.clone(),
+            speed_scale_error_pct: self.speed_scale_error,
         }
     }
 }

@@ -93,6 +93,21 @@ pub struct RunOutput {
     pub suspension_at_500_m: Option<[f32; railmon_core::health::suspension::HYPOTHESES]>,
     /// Run the comparison scored, m.
     pub suspension_scored_m: f32,
+    /// The train's motion every half second: what the monitor counted and
+    /// the truth.
+    pub motion: Vec<Motion>,
+}
+
+/// The train's motion at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    pub time_s: f64,
+    /// The monitor's odometry, m.
+    pub odometry_m: f64,
+    /// Wheelset 1's true run, m.
+    pub true_run_m: f64,
+    /// The speed the monitor was given, m/s.
+    pub speed_m_s: f32,
 }
 
 /// The scenario of a run.
@@ -106,6 +121,12 @@ pub struct Scenario<'a> {
     pub speed_m_s: f64,
     /// Stops on the way, if any.
     pub stops: Option<Stops>,
+    /// Where the stops are (m run), if not every `every_m`: a line's
+    /// stations.
+    pub stop_at_m: &'a [f64],
+    /// The speed the monitor is given over the true one (a worn wheel's
+    /// odometer reads fast): 1 for none.
+    pub speed_scale: f64,
     /// Wheelset 1's run, m.
     pub distance_m: f64,
     /// The option that set it, for messages.
@@ -170,16 +191,23 @@ pub fn run(
     ];
     let rail = TrackRail::interpolated(s.track, s.rail);
     let start_m = rail.extent_m().0;
-    let mut drive = Drive::new(s.speed_m_s, s.stops);
+    let mut drive = Drive::new(s.speed_m_s, s.stops).with_schedule(s.stop_at_m.to_vec());
+    let mut motion = Vec::new();
     if let Some(stops) = s.stops {
         // Stops closer than starting plus braking never reach the cruise.
         let need = 2.0 * drive.braking_m(stops.accel_m_s2);
-        if stops.every_m < need {
+        let closest = s
+            .stop_at_m
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .chain(s.stop_at_m.first().copied())
+            .fold(stops.every_m, f64::min);
+        if closest < need {
             return Err(InputError::option(
                 "--stops",
                 format!(
                     "{} m between stops is too short to reach {:.0} km/h and brake again at {} m/s² ({need:.0} m)",
-                    stops.every_m,
+                    closest,
                     s.speed_m_s * 3.6,
                     stops.accel_m_s2
                 ),
@@ -249,7 +277,7 @@ pub fn run(
         }
         // The forward axis also reads the train's own acceleration.
         let f = specific_force(&s.mounting, acc[bz], a_train, x[bp], acc[bp]);
-        let mut sample = sensor.sample(t, f, v);
+        let mut sample = sensor.sample(t, f, v * s.speed_scale);
         let deliver = injector.apply(t, &mut sample);
         if deliver {
             on_sample(&sample);
@@ -296,6 +324,17 @@ pub fn run(
             bd.mul_add(&u, &mut next);
             x = next;
         }
+        if motion
+            .last()
+            .is_none_or(|m: &Motion| t - m.time_s >= crate::ride::analyse::MOTION_STEP_S)
+        {
+            motion.push(Motion {
+                time_s: t,
+                odometry_m: monitor.distance_m(),
+                true_run_m: drive.run_m,
+                speed_m_s: sample.speed_m_s,
+            });
+        }
         if k % progress_every == 0 {
             on_progress(k as f64 / steps as f64);
         }
@@ -327,5 +366,6 @@ pub fn run(
         suspension_peaks: peaks,
         suspension_at_500_m: at_500_m,
         suspension_scored_m: monitor.suspension_scored_m(),
+        motion,
     })
 }

@@ -53,6 +53,13 @@ pub struct RideSpec {
     /// Write the samples the monitor got as a ride file (`railmon analyse`'s
     /// input) here.
     pub export_ride: Option<PathBuf>,
+    /// Drive along this line (a line file), stopping at every station, and
+    /// place every event on it.
+    pub line: Option<PathBuf>,
+    /// The file's line, if it has several.
+    pub line_name: Option<String>,
+    /// The speed the monitor is given is off by this, % (a worn wheel).
+    pub speed_scale_error_pct: f64,
 }
 
 /// `summary.json`.
@@ -95,6 +102,10 @@ pub struct MonitorSummary {
     pub suspension_peaks: Vec<HypothesisPeak>,
     /// Run the suspension comparison scored, m.
     pub suspension_scored_m: f32,
+    /// The speed the monitor was given over the true one, less 1, %.
+    pub speed_scale_error_pct: f64,
+    /// With `--line`: each event's chainage against the truth.
+    pub line_placement: Option<super::placement::PlacementScore>,
 }
 
 /// The largest evidence one hypothesis reached against the healthy one.
@@ -135,6 +146,8 @@ pub struct MonitorOutput {
     pub run: RunOutput,
     pub comfort_rows: Vec<ComfortRow>,
     pub track: TrackProfile,
+    /// Each event's place on the line, with `--line`.
+    pub places: Option<Vec<crate::line::place::Place>>,
 }
 
 fn sensor_model(name: &str, seed: u64, range_g: u32) -> Result<SensorModel, InputError> {
@@ -187,12 +200,55 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
     } else {
         "--track/--synthetic"
     };
-    let distance = match args.distance {
-        Some(d) => crate::limits::DISTANCE_M.option("--distance", d)?,
-        None => end - start,
+    let network = args
+        .line
+        .as_deref()
+        .map(crate::line::file::Network::read)
+        .transpose()?;
+    let line = network
+        .as_ref()
+        .map(|n| n.line(args.line_name.as_deref(), "--line-name"))
+        .transpose()?;
+    let distance = match (args.distance, line) {
+        (Some(d), _) => crate::limits::DISTANCE_M.option("--distance", d)?,
+        (None, Some(l)) => {
+            // The whole line, from its first station to its last.
+            let c = l.chainages();
+            let length = c[c.len() - 1] - c[0];
+            if length > end - start {
+                return Err(InputError::option(
+                    "--track/--synthetic",
+                    format!(
+                        "the track ({:.0} m) is shorter than line '{}' ({length:.0} m)",
+                        end - start,
+                        l.name
+                    ),
+                )
+                .into());
+            }
+            length
+        }
+        (None, None) => end - start,
     };
-    let stops = args.stops.as_deref().map(parse_stops).transpose()?;
-    if let Some(s) = stops.filter(|s| s.every_m >= distance) {
+    if !(-5.0..=5.0).contains(&args.speed_scale_error_pct) {
+        return Err(InputError::option("--speed-scale-error", "must be in [-5, 5] percent").into());
+    }
+    let mut stops = args.stops.as_deref().map(parse_stops).transpose()?;
+    // Along a line, the stops are its stations (dwell and braking as
+    // --stops gives them, else 20 s at 1 m/s²).
+    let stop_at_m: Vec<f64> = match line {
+        Some(l) => {
+            let c = l.chainages();
+            stops.get_or_insert(crate::plant::drive::Stops {
+                every_m: f64::INFINITY,
+                dwell_s: 20.0,
+                accel_m_s2: 1.0,
+            });
+            c[1..].iter().map(|x| x - c[0]).collect()
+        }
+        None => Vec::new(),
+    };
+    if let Some(s) = stops.filter(|s| line.is_none() && s.every_m >= distance) {
         return Err(InputError::option(
             "--stops",
             format!(
@@ -210,7 +266,9 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
     // A sensor fault is scored on its detection and on the recovery after
     // it, watched for RECOVERY_HORIZON_S: one that ends later than that
     // before the ride's end would be "recovered never" (or "detected never").
-    let ends_s = crate::plant::drive::Drive::new(speed, stops).duration_s(distance, 1.0 / fs);
+    let ends_s = crate::plant::drive::Drive::new(speed, stops)
+        .with_schedule(stop_at_m.clone())
+        .duration_s(distance, 1.0 / fs);
     if let Some(f) = sensor_faults
         .iter()
         .find(|f| f.start_s + f.duration_s + RECOVERY_HORIZON_S > ends_s)
@@ -257,6 +315,8 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         track: &track,
         speed_m_s: speed,
         stops,
+        stop_at_m: &stop_at_m,
+        speed_scale: 1.0 + args.speed_scale_error_pct / 100.0,
         distance_m: distance,
         length_option,
         sensor,
@@ -332,7 +392,36 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
             at_500_m: run.suspension_at_500_m.map(|m| m[h]),
         }
     });
+    // Every event placed on the line, and how well.
+    let placed = line.map(|l| {
+        let run_on = crate::line::place::Run {
+            line: l,
+            track: l.tracks[0].clone(),
+            direction: railmon_core::line::Direction::Up,
+            start_m: l.stations[0].chainage_m,
+        };
+        let motion: Vec<(f64, f64, f32)> = run
+            .motion
+            .iter()
+            .map(|m| (m.time_s, m.odometry_m, m.speed_m_s))
+            .collect();
+        let places = crate::line::place::place(&run_on, &motion, &run.events);
+        let score = super::placement::score(
+            run_on.start_m,
+            l.stations[1].chainage_m,
+            &run.motion,
+            &run.events,
+            &places,
+        );
+        (places, score)
+    });
+    let (places, line_placement) = match placed {
+        Some((p, s)) => (Some(p), Some(s)),
+        None => (None, None),
+    };
     let summary = MonitorSummary {
+        line_placement,
+        speed_scale_error_pct: args.speed_scale_error_pct,
         suspension_scored_m: run.suspension_scored_m,
         suspension_margins,
         suspension_peaks,
@@ -378,5 +467,6 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         run,
         comfort_rows,
         track,
+        places,
     })
 }

@@ -148,6 +148,30 @@ pub fn write_events(path: &Path, events: &[Event], start_m: f64) -> Result<(), F
     })
 }
 
+/// events.jsonl with each event's place on the line merged in, if given.
+pub fn write_placed_events(
+    path: &Path,
+    events: &[Event],
+    places: Option<&[crate::line::place::Place]>,
+    start_m: f64,
+) -> Result<(), Failure> {
+    let Some(places) = places else {
+        return write_events(path, events, start_m);
+    };
+    write_file(path, |w| {
+        for (e, place) in events.iter().zip(places) {
+            let mut v = event_json(e, start_m);
+            if let (Some(obj), Ok(serde_json::Value::Object(p))) =
+                (v.as_object_mut(), serde_json::to_value(place))
+            {
+                obj.extend(p);
+            }
+            writeln!(w, "{v}")?;
+        }
+        Ok(())
+    })
+}
+
 pub fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
     create_dir(dir)?;
     let run = &out.run;
@@ -215,7 +239,12 @@ pub fn write_outputs(dir: &Path, out: &MonitorOutput) -> Result<(), Failure> {
         &segments,
         run.start_m,
     )?;
-    write_events(&dir.join("events.jsonl"), &run.events, run.start_m)?;
+    write_placed_events(
+        &dir.join("events.jsonl"),
+        &run.events,
+        out.places.as_deref(),
+        run.start_m,
+    )?;
     write_file(&dir.join("comfort.csv"), |w| {
         writeln!(w, "# Wb and Wk weighted r.m.s. of carbody floor vertical acceleration over each interval, m/s^2")?;
         writeln!(
@@ -331,6 +360,12 @@ pub fn summary_table(s: &MonitorSummary) -> String {
                 .map_or("-".into(), |r| format!("{:.1} %", 100.0 * r)),
             f.recovered_after_s
                 .map_or("never".into(), |r| format!("{r:.2} s after its end"))
+        );
+    }
+    if let Some(p) = &s.line_placement {
+        o += &format!(
+            "on the line: {} events placed, chainage error at most {:.2} m ({:.2} m past the first stop; r.m.s. {:.2} m, {:.1} sigma), 100 m sections in the wrong 100 m bin {:.1} %\n",
+            p.events, p.max_error_m, p.max_error_after_first_stop_m, p.rms_error_m, p.max_error_sigmas, p.sections_100m_in_wrong_bin_pct
         );
     }
     o += &format!("{} events, {} resets\n", s.events, s.resets);

@@ -73,6 +73,9 @@ pub struct Drive {
     pub speed_m_s: f64,
     accel_m_s2: f64,
     next_stop_m: f64,
+    /// Where to stop instead of every `every_m` (a line's stations), m run.
+    schedule: Vec<f64>,
+    stops_made: usize,
 }
 
 impl Drive {
@@ -85,7 +88,19 @@ impl Drive {
             speed_m_s: cruise_m_s,
             accel_m_s2: 0.0,
             next_stop_m: stops.map_or(f64::INFINITY, |s| s.every_m),
+            schedule: Vec::new(),
+            stops_made: 0,
         }
+    }
+
+    /// Stops at `at_m` (ascending, m run), a line's stations, instead of
+    /// every `every_m`; the stops' dwell and acceleration stay.
+    pub fn with_schedule(mut self, at_m: Vec<f64>) -> Self {
+        if self.stops.is_some() {
+            self.next_stop_m = at_m.first().copied().unwrap_or(f64::INFINITY);
+            self.schedule = at_m;
+        }
+        self
     }
 
     /// The distance from cruising to rest (or back), m: full acceleration
@@ -103,7 +118,11 @@ impl Drive {
             Some(s) => {
                 // (A stop just past the end is braked for within the run.)
                 let reach = distance_m + self.braking_m(s.accel_m_s2);
-                let count = (reach / s.every_m).floor();
+                let count = if self.schedule.is_empty() {
+                    (reach / s.every_m).floor()
+                } else {
+                    self.schedule.iter().filter(|&&x| x <= reach).count() as f64
+                };
                 let jerk = s.accel_m_s2 / JERK_M_S3;
                 cruise + count * (s.dwell_s + self.cruise_m_s / s.accel_m_s2 + 2.0 * jerk) + 1.0
             }
@@ -168,7 +187,15 @@ impl Drive {
                 self.phase = Phase::Dwelling {
                     until_s: t + stops.dwell_s,
                 };
-                self.next_stop_m += stops.every_m;
+                self.stops_made += 1;
+                self.next_stop_m = if self.schedule.is_empty() {
+                    self.next_stop_m + stops.every_m
+                } else {
+                    self.schedule
+                        .get(self.stops_made)
+                        .copied()
+                        .unwrap_or(f64::INFINITY)
+                };
             }
             Phase::Accelerating if self.speed_m_s >= self.cruise_m_s - 1e-6 => {
                 self.speed_m_s = self.cruise_m_s;

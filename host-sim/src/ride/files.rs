@@ -7,7 +7,7 @@
 
 use super::analyse::{AnalysedRide, Gaps, Stopped};
 use crate::error::Failure;
-use crate::evaluation::ride_files::{event_json, segments, write_events, write_segments};
+use crate::evaluation::ride_files::{segments, write_placed_events, write_segments};
 use crate::io::output::{write_file, write_json};
 use crate::line::place::Place;
 use crate::plot::{write_png, Chart};
@@ -222,22 +222,7 @@ pub fn write_analysis(
         Ok(())
     })?;
     write_segments(&dir.join("segments.csv"), &ride.points, &segs, 0.0)?;
-    match places {
-        None => write_events(&dir.join("events.jsonl"), &ride.events, 0.0)?,
-        // Each event with its place on the line.
-        Some(places) => write_file(&dir.join("events.jsonl"), |w| {
-            for (e, place) in ride.events.iter().zip(places) {
-                let mut v = event_json(e, 0.0);
-                if let (Some(obj), Ok(serde_json::Value::Object(p))) =
-                    (v.as_object_mut(), serde_json::to_value(place))
-                {
-                    obj.extend(p);
-                }
-                writeln!(w, "{v}")?;
-            }
-            Ok(())
-        })?,
-    }
+    write_placed_events(&dir.join("events.jsonl"), &ride.events, places, 0.0)?;
     let secs = sections(ride);
     write_file(&dir.join("sections.csv"), |w| {
         writeln!(
