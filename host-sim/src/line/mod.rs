@@ -1,4 +1,4 @@
-//! The line a ride runs on: line files ([`file`]) and findings placed at
+//! The line a ride runs on: line files ([`file`](mod@file)) and findings placed at
 //! their chainage ([`place`]) by core's locator.
 
 pub mod file;
