@@ -8,6 +8,9 @@
 # Ends with one line `N passed, M failed` totalled over all test binaries.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
+# Nothing here reads stdin; cargo's probe `rustc -` would read an inherited
+# one that is not empty (a job's pipe) as source and fail.
+exec </dev/null
 
 TARGET=thumbv7em-none-eabihf
 
