@@ -126,9 +126,12 @@ pub const MAX_OUTPUT_FILE_BYTES: f64 = 4.0e9;
 pub const MAX_INPUT_FILE_BYTES: u64 = 256 * 1024 * 1024;
 
 /// Refuses a file to be read whole that is over [`MAX_INPUT_FILE_BYTES`].
+/// A device, a pipe or a directory (which may never end, or block) is
+/// refused too.
 pub fn check_input_file(path: &std::path::Path) -> Result<(), InputError> {
+    check_input_file_kind(path)?;
     match std::fs::metadata(path) {
-        Ok(m) if m.is_file() && m.len() > MAX_INPUT_FILE_BYTES => Err(InputError::new(
+        Ok(m) if m.len() > MAX_INPUT_FILE_BYTES => Err(InputError::new(
             path,
             None,
             None,
@@ -139,6 +142,20 @@ pub fn check_input_file(path: &std::path::Path) -> Result<(), InputError> {
             ),
         )),
         _ => Ok(()), // absent or not a file: the read says why
+    }
+}
+
+/// Refuses a file read as a stream that is not a regular file (a device or
+/// a pipe may never end).
+pub fn check_input_file_kind(path: &std::path::Path) -> Result<(), InputError> {
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => Err(InputError::new(
+            path,
+            None,
+            None,
+            "is not a regular file (a directory, a device or a pipe): give a file",
+        )),
+        _ => Ok(()),
     }
 }
 

@@ -408,3 +408,45 @@ fn a_tram_driven_along_a_line_is_placed_against_its_true_chainage() {
         assert!((500.0..=1200.0).contains(&c), "{e}");
     }
 }
+
+/// What no ride can be is refused: a gap of more than a day (time in
+/// other units: it ran without end), a ride too short to judge anything
+/// (exit 0 on nothing), a line file the outputs would replace.
+#[test]
+fn a_ride_that_cannot_be_judged_or_would_destroy_an_input_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    let o = out.to_str().unwrap();
+    let ride = dir.path().join("r.csv");
+    let mut text = format!("{HEAD}{}", still_ride(12.0, 1000.0, 1.0));
+    text += "1000000012,0.01,0,9.8,40\n";
+    std::fs::write(&ride, &text).unwrap();
+    refused(
+        &railmon(&["analyse", ride.to_str().unwrap(), "--out", o]),
+        "r.csv:12004: time_s: 1.000000000001e9 s after the row before: a gap longer than a day",
+    );
+    std::fs::write(&ride, format!("{HEAD}{}", still_ride(3.0, 1000.0, 1.0))).unwrap();
+    refused(
+        &railmon(&["analyse", ride.to_str().unwrap(), "--out", o]),
+        "a ride of 3.00 s is too short to analyse: the monitor needs 8 s",
+    );
+    std::fs::write(&ride, format!("{HEAD}{}", still_ride(12.0, 1000.0, 1.0))).unwrap();
+    std::fs::create_dir(&out).unwrap();
+    let line = out.join("events.jsonl");
+    let network = include_str!("../data/lines/aalrt-illustrative.toml");
+    std::fs::write(&line, network).unwrap();
+    refused(
+        &railmon(&[
+            "analyse",
+            ride.to_str().unwrap(),
+            "--line",
+            line.to_str().unwrap(),
+            "--line-name",
+            "east-west",
+            "--out",
+            o,
+        ]),
+        "events.jsonl: is an input of this run",
+    );
+    assert_eq!(std::fs::read_to_string(&line).unwrap(), network);
+}

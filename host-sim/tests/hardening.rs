@@ -815,3 +815,82 @@ fn a_recording_no_board_could_make_is_refused() {
         );
     }
 }
+
+/// An output that is a device or a pipe is written to, not replaced (a
+/// rename put a regular file where /dev/null was); a plot is refused there.
+#[cfg(unix)]
+#[test]
+fn an_output_to_a_pipe_stays_a_pipe() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    succeeded(&railmon(&[
+        "track",
+        "generate",
+        "sine",
+        "--out",
+        fifo.to_str().unwrap(),
+    ]));
+    let bytes = reader.join().unwrap();
+    assert!(String::from_utf8_lossy(&bytes).contains("distance_m,vertical_m"));
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    refused(
+        &railmon(&["modes", "--plot", fifo.to_str().unwrap()]),
+        "is a device or a pipe",
+    );
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+}
+
+/// Inputs that are not files are refused before they are read (a vehicle
+/// of /dev/zero took 4 GB; a pipe blocked), and an empty vehicle file is
+/// named with exit 2 (it blamed the ride, exit 1).
+#[cfg(unix)]
+#[test]
+fn an_input_that_is_not_a_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let f = fifo.to_str().unwrap();
+    refused(
+        &railmon(&["modes", "--vehicle", "/dev/zero"]),
+        "is not a regular file",
+    );
+    refused(
+        &railmon(&["modes", "--vehicle", f]),
+        "is not a regular file",
+    );
+    refused(
+        &railmon(&["simulate", "--speed", "40", "--track", f]),
+        "is not a regular file",
+    );
+    let out = dir.path().join("o");
+    refused(
+        &railmon(&["analyse", f, "--out", out.to_str().unwrap()]),
+        "is not a regular file",
+    );
+    let empty = dir.path().join("v.toml");
+    std::fs::write(&empty, "").unwrap();
+    refused(
+        &railmon(&[
+            "monitor",
+            "--speed",
+            "40",
+            "--vehicle",
+            empty.to_str().unwrap(),
+        ]),
+        "v.toml",
+    );
+}

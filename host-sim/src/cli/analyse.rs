@@ -147,17 +147,16 @@ fn targets(files: &[PathBuf], out: &Path) -> Result<Vec<PathBuf>, InputError> {
 }
 
 /// One ride: analysed, its files written whole into `target` or not at all.
+/// `inputs`: every file of the command (no output may replace one).
 fn one(
     ride: &Path,
     target: &Path,
     vehicle: &VehicleOption,
     line: Option<&LineRun>,
+    inputs: &[&Path],
     progress: bool,
 ) -> Result<AnalysisSummary, Failure> {
-    let inputs: Vec<&Path> = std::iter::once(ride)
-        .chain(vehicle.vehicle.as_deref())
-        .collect();
-    let set = OutputSet::begin(target, "--out", &inputs)?;
+    let set = OutputSet::begin(target, "--out", inputs)?;
     let analysed = analyse(ride, vehicle, progress)?;
     let s = summary(&analysed);
     let places = line.map(|l| place(l, &analysed.motion, &analysed.events));
@@ -177,12 +176,18 @@ pub fn run(args: &AnalyseArgs) -> Result<(), Failure> {
     };
     let progress =
         files.len() == 1 && !args.json && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let inputs: Vec<&Path> = files
+        .iter()
+        .map(PathBuf::as_path)
+        .chain(args.vehicle.as_deref())
+        .chain(args.line.as_deref())
+        .collect();
     let network = args.line.as_deref().map(Network::read).transpose()?;
     let line = network.as_ref().map(|n| line_run(args, n)).transpose()?;
     let results: Vec<Result<AnalysisSummary, Failure>> = files
         .par_iter()
         .zip(&targets)
-        .map(|(ride, target)| one(ride, target, &vehicle, line.as_ref(), progress))
+        .map(|(ride, target)| one(ride, target, &vehicle, line.as_ref(), &inputs, progress))
         .collect();
     let mut failed = Vec::new();
     for ((ride, target), result) in files.iter().zip(&targets).zip(results) {
@@ -231,7 +236,13 @@ pub fn run(args: &AnalyseArgs) -> Result<(), Failure> {
                 files.len()
             );
             Err(if code_two {
-                InputError::option("RIDE", why).into()
+                InputError {
+                    file: None,
+                    line: None,
+                    key: None,
+                    reason: why,
+                }
+                .into()
             } else {
                 Failure::Other(why)
             })

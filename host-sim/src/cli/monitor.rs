@@ -109,7 +109,7 @@ impl MonitorArgs {
 
 /// Runs `railmon monitor`.
 pub fn run_cmd(args: &MonitorArgs) -> Result<(), Failure> {
-    let inputs = given(&[&args.track.track, &args.vehicle]);
+    let inputs = given(&[&args.track.track, &args.vehicle, &args.line]);
     if let Some(ride) = &args.export_ride {
         crate::io::output::not_an_input(ride, "--export-ride", &inputs)?;
     }

@@ -130,6 +130,7 @@ pub fn run(args: &ReplayArgs) -> Result<(), Failure> {
     if let Some(frames) = &args.frames {
         crate::io::output::not_an_input(frames, "--frames", &[path])?;
     }
+    crate::limits::check_input_file(path)?;
     let bytes = std::fs::read(path)
         .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
     let faults = args

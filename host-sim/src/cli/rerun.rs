@@ -104,6 +104,7 @@ impl Columns {
 pub fn run(args: &RerunArgs) -> Result<(), Failure> {
     let dir = &args.model;
     let info_path = dir.join("model.json");
+    crate::limits::check_input_file(&info_path)?;
     let info: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(&info_path)
             .map_err(|e| InputError::new(&info_path, None, None, format!("cannot read: {e}")))?,

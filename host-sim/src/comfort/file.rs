@@ -65,6 +65,7 @@ impl AccelerationRecord {
     /// Reads and parses an acceleration file (not the sampling check: see
     /// [`Self::sample_rate`]).
     pub fn read(path: &Path) -> Result<Self, InputError> {
+        crate::limits::check_input_file(path)?;
         let bytes = std::fs::read(path)
             .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
         Self::parse(path, &bytes)

@@ -34,6 +34,7 @@ impl NumericTable {
 /// Reads `path` as a table of the known `columns`, of which `required`
 /// must be present.
 pub fn read(path: &Path, columns: &[&str], required: &[&str]) -> Result<NumericTable, InputError> {
+    crate::limits::check_input_file(path)?;
     let bytes = std::fs::read(path)
         .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
     parse(path, &bytes, columns, required)

@@ -19,6 +19,7 @@ pub fn output_error(path: &Path, e: &io::Error) -> Failure {
         NotFound => "cannot write: its directory does not exist",
         PermissionDenied => "cannot write: permission denied",
         ReadOnlyFilesystem => "cannot write: the file system is read-only",
+        Unsupported => "is a device or a pipe: this output goes to a file",
         _ => {
             return Failure::Other(format!(
                 "{}: cannot write: {}",
@@ -42,11 +43,34 @@ pub fn write_file(
 
 /// A file written as a run goes (a stream too long to hold), atomically:
 /// into a temporary file beside `path`, renamed over it by
-/// [`StreamedFile::commit`]; dropped uncommitted, it leaves nothing.
+/// [`StreamedFile::commit`]; dropped uncommitted, it leaves nothing. A
+/// `path` that is a device or a pipe (`/dev/null`, `/dev/stdout`) is written
+/// straight to: a rename would replace the device with a file.
 pub struct StreamedFile {
     path: std::path::PathBuf,
-    out: BufWriter<tempfile::NamedTempFile>,
-    _registered: super::output_set::Staged,
+    out: BufWriter<Sink>,
+    _registered: Option<super::output_set::Staged>,
+}
+
+enum Sink {
+    Temporary(tempfile::NamedTempFile),
+    Device(std::fs::File),
+}
+
+impl Write for Sink {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        match self {
+            Sink::Temporary(f) => f.write(buf),
+            Sink::Device(f) => f.write(buf),
+        }
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        match self {
+            Sink::Temporary(f) => f.flush(),
+            Sink::Device(f) => f.flush(),
+        }
+    }
 }
 
 impl Write for StreamedFile {
@@ -59,27 +83,46 @@ impl Write for StreamedFile {
     }
 }
 
+/// Whether `path` exists and is neither a file nor a directory.
+pub fn is_device(path: &Path) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir())
+}
+
 impl StreamedFile {
     pub fn create(path: &Path) -> Result<Self, Failure> {
         if path.is_dir() {
             return Err(output_error(path, &io::ErrorKind::IsADirectory.into()));
         }
+        if is_device(path) {
+            let f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .map_err(|e| output_error(path, &e))?;
+            return Ok(Self {
+                path: path.to_owned(),
+                out: BufWriter::new(Sink::Device(f)),
+                _registered: None,
+            });
+        }
         let tmp = temp_beside(path, ".tmp").map_err(|e| output_error(path, &e))?;
         Ok(Self {
             path: path.to_owned(),
-            _registered: super::output_set::staged(tmp.path()),
-            out: BufWriter::new(tmp),
+            _registered: Some(super::output_set::staged(tmp.path())),
+            out: BufWriter::new(Sink::Temporary(tmp)),
         })
     }
 
-    pub fn writer(&mut self) -> &mut BufWriter<tempfile::NamedTempFile> {
+    pub fn writer(&mut self) -> &mut dyn Write {
         &mut self.out
     }
 
     /// Flushes, syncs and renames the file into place.
     pub fn commit(self) -> Result<(), Failure> {
         let fail = |e: io::Error| output_error(&self.path, &e);
-        let tmp = self.out.into_inner().map_err(|e| fail(e.into_error()))?;
+        let tmp = match self.out.into_inner().map_err(|e| fail(e.into_error()))? {
+            Sink::Device(_) => return Ok(()),
+            Sink::Temporary(tmp) => tmp,
+        };
         #[cfg(unix)]
         {
             use std::os::unix::fs::PermissionsExt;

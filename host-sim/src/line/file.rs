@@ -120,6 +120,38 @@ impl Network {
             if !l.alignment.iter().flatten().all(|v| v.is_finite()) {
                 return Err(at("alignment values must be finite numbers".into()));
             }
+            let (first, last) = (
+                l.stations[0].chainage_m,
+                l.stations[l.stations.len() - 1].chainage_m,
+            );
+            for p in &l.alignment {
+                if !((-90.0..=90.0).contains(&p[0]) && (-180.0..=180.0).contains(&p[1])) {
+                    return Err(at(format!(
+                        "alignment point {:?}: not a latitude and longitude",
+                        p
+                    )));
+                }
+                if !(first - 1000.0..=last + 1000.0).contains(&p[2]) {
+                    return Err(at(format!(
+                        "alignment point at {} m: beyond the stations' {first} to {last} m (and 1 km)",
+                        crate::limits::shown(p[2])
+                    )));
+                }
+            }
+            let mut names: Vec<&str> = l.stations.iter().map(|s| s.name.as_str()).collect();
+            names.sort_unstable();
+            if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+                return Err(at(format!("station '{}' named twice", w[0])));
+            }
+            if names.iter().any(|n| n.trim().is_empty()) || l.name.trim().is_empty() {
+                return Err(at("a line or station with no name".into()));
+            }
+            let mut tracks: Vec<&str> = l.tracks.iter().map(String::as_str).collect();
+            tracks.sort_unstable();
+            if tracks.windows(2).any(|w| w[0] == w[1]) || tracks.iter().any(|t| t.trim().is_empty())
+            {
+                return Err(at("track names must be distinct and not empty".into()));
+            }
             for w in l.alignment.windows(2) {
                 if w[1][2] <= w[0][2] {
                     return Err(at("alignment chainages must increase".into()));

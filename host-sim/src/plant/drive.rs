@@ -96,8 +96,8 @@ impl Drive {
     /// Stops at `at_m` (ascending, m run), a line's stations, instead of
     /// every `every_m`; the stops' dwell and acceleration stay.
     pub fn with_schedule(mut self, at_m: Vec<f64>) -> Self {
-        if self.stops.is_some() {
-            self.next_stop_m = at_m.first().copied().unwrap_or(f64::INFINITY);
+        if let (Some(_), Some(&first)) = (self.stops, at_m.first()) {
+            self.next_stop_m = first;
             self.schedule = at_m;
         }
         self

@@ -172,6 +172,10 @@ pub fn write_png(
         path: path.to_owned(),
         source,
     };
+    // A device is no place for a plot (a rename would replace it).
+    if crate::io::output::is_device(path) {
+        return Err(io_err(io::ErrorKind::Unsupported.into()));
+    }
     // The image encoder picks the format from the extension: keep ".png".
     let tmp = crate::io::output::temp_beside(path, ".png").map_err(io_err)?;
     let _registered = crate::io::output_set::staged(tmp.path()); // removed on Ctrl-C

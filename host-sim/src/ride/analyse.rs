@@ -22,6 +22,9 @@ use std::path::{Path, PathBuf};
 pub const RATE_HZ: crate::limits::Range = crate::limits::Range::new(200.0, 4000.0, "Hz");
 /// Time steps more than this many sample periods long are a gap.
 pub const GAP_PERIODS: f64 = 1.5;
+/// How much of a gap the board's timer is ticked through, s: the monitor
+/// has reset for a blind stretch long before.
+pub const GAP_TICKS_S: f64 = 30.0;
 /// How far a stated rate and the time stamps' may differ.
 const RATE_TOLERANCE: f64 = 0.01;
 /// Rows the rate is found from when the file does not state it.
@@ -113,7 +116,7 @@ pub fn analyse(
     }
     let fs = sample_rate(path, &reader, &head)?;
     let design = MonitorDesign::new(&MonitorConfig::new(vehicle.params, fs))
-        .map_err(|e| Failure::Other(format!("{}: the monitor's design: {e}", path.display())))?;
+        .map_err(|e| design_error(path, &vehicle, e))?;
     let mut monitor =
         Monitor::new(&design).map_err(|e| Failure::Other(format!("the monitor: {e}")))?;
     let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
@@ -154,7 +157,7 @@ pub fn analyse(
     run.finish(
         path,
         &vehicle.name,
-        design.observer_rate_hz,
+        &design,
         reader.meta.metadata.clone(),
         stopped,
     )
@@ -208,6 +211,7 @@ fn analyse_recording(
 ) -> Result<AnalysedRide, Failure> {
     use railmon_firmware::board::config as board;
     use railmon_firmware::replay::recording::Recording;
+    crate::limits::check_input_file(path)?;
     let bytes = std::fs::read(path)
         .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
     let recording =
@@ -235,7 +239,16 @@ fn analyse_recording(
     }
     drop(bar);
     let metadata = vec![("recording_seed".to_owned(), header.seed.to_string())];
-    run.finish(path, &name, design.observer_rate_hz, metadata, None)
+    run.finish(path, &name, &design, metadata, None)
+}
+
+/// Why the monitor cannot be designed: a vehicle value is the vehicle's
+/// (file, line, key; exit 2), anything else the ride's.
+fn design_error(path: &Path, vehicle: &Vehicle, e: railmon_core::monitor::ConfigError) -> Failure {
+    match e {
+        railmon_core::monitor::ConfigError::Param(p) => vehicle.param_error(&p),
+        other => Failure::Other(format!("{}: the monitor's design: {other}", path.display())),
+    }
 }
 
 fn choose_vehicle(
@@ -356,14 +369,30 @@ impl<'m, 'd> Run<'m, 'd> {
         mut self,
         path: &Path,
         vehicle: &str,
-        observer_rate_hz: f64,
+        design: &MonitorDesign,
         metadata: Vec<(String, String)>,
         stopped: Option<Stopped>,
     ) -> Result<AnalysedRide, Failure> {
         self.check_gravity(path)?;
-        let Some(last) = self.last else {
+        let (Some(first), Some(last)) = (self.first, self.last) else {
             return Err(InputError::new(path, None, None, "no rows of data").into());
         };
+        // Under its settling and one comfort interval nothing is judged:
+        // every figure would be empty (exit 0 on nothing).
+        let need_s = railmon_core::monitor::RESETTLE_S + design.config.comfort_interval_s;
+        if last - first < need_s {
+            return Err(InputError::new(
+                path,
+                None,
+                None,
+                format!(
+                    "a ride of {:.2} s is too short to analyse: the monitor needs {need_s} s (its settling, then one comfort interval)",
+                    last - first
+                ),
+            )
+            .into());
+        }
+        let observer_rate_hz = design.observer_rate_hz;
         self.monitor.finish(last);
         self.drain();
         Ok(AnalysedRide {
@@ -377,7 +406,7 @@ impl<'m, 'd> Run<'m, 'd> {
             points: self.points,
             events: self.events,
             samples: self.samples,
-            first_time_s: self.first.unwrap_or(last),
+            first_time_s: first,
             last_time_s: last,
             gaps: self.gaps,
             speed_unknown_samples: self.speed_unknown,
@@ -410,13 +439,28 @@ impl<'m, 'd> Run<'m, 'd> {
         self.first.get_or_insert(t);
         if let Some(prev) = self.last {
             let dt = t - prev;
+            if dt > crate::limits::DURATION_S.max {
+                return Err(InputError::new(
+                    path,
+                    Some(line),
+                    Some("time_s"),
+                    format!(
+                        "{} s after the row before: a gap longer than a day (time in other units?)",
+                        crate::limits::shown(dt)
+                    ),
+                )
+                .into());
+            }
             if dt > GAP_PERIODS * self.period {
                 // The board's timer ticks through the gap and finds nothing,
                 // on the sampling grid from the first sample.
                 let missing = ((dt / self.period).round() as u64).saturating_sub(1).max(1);
                 let first = self.first.unwrap_or(prev);
                 let k = ((prev - first) / self.period).round() as u64;
-                for j in 1..=missing {
+                // The board has reset long before the end of a long gap: its
+                // first GAP_TICKS_S are ticked, the rest is time.
+                let ticks = missing.min((GAP_TICKS_S / self.period) as u64);
+                for j in 1..=ticks {
                     self.monitor.poll(first + (k + j) as f64 * self.period);
                     self.drain();
                 }

@@ -106,6 +106,7 @@ pub struct RideReader {
 impl RideReader {
     /// Opens `path` and reads its metadata and header.
     pub fn open(path: &Path) -> Result<Self, InputError> {
+        crate::limits::check_input_file_kind(path)?;
         let file = std::fs::File::open(path)
             .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
         Self::new(path, Box::new(std::io::BufReader::new(file)))

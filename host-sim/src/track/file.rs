@@ -128,6 +128,7 @@ impl TrackProfile {
 
     /// Reads and checks a track file.
     pub fn read(path: &Path) -> Result<Self, InputError> {
+        crate::limits::check_input_file(path)?;
         let bytes = std::fs::read(path)
             .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
         Self::parse(path, &bytes)

@@ -26,6 +26,7 @@ pub struct VehicleFile {
 impl VehicleFile {
     /// Reads and parses `path`.
     pub fn read(path: &Path) -> Result<Self, InputError> {
+        crate::limits::check_input_file(path)?;
         let text = std::fs::read_to_string(path)
             .map_err(|e| InputError::new(path, None, None, format!("cannot read: {e}")))?;
         Self::parse(path, text)
