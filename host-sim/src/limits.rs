@@ -112,6 +112,9 @@ pub const WAVELENGTH_M: Range = Range::new(0.01, 1000.0, "m");
 pub const PHASE_RAD: Range = Range::new(-core::f64::consts::TAU, core::f64::consts::TAU, "rad");
 /// A jointed rail's length (12 to 120 m rolled, with margin).
 pub const RAIL_LENGTH_M: Range = Range::new(1.0, 200.0, "m");
+/// A position fix's uncertainty (1σ): a survey receiver's centimetres to a
+/// poor phone's tens of metres.
+pub const GPS_SIGMA_M: Range = Range::new(0.01, 100.0, "m");
 /// A track file's distances (chainage of a network), in magnitude.
 pub const MAX_TRACK_DISTANCE_M: f64 = 1e7;
 

@@ -450,3 +450,40 @@ fn a_ride_that_cannot_be_judged_or_would_destroy_an_input_is_refused() {
     );
     assert_eq!(std::fs::read_to_string(&line).unwrap(), network);
 }
+
+/// With a fix a second of 5 m noise the first leg is held too (1 % of the
+/// leg without): the fixes are map-matched to the line and weighed against
+/// the odometry.
+#[test]
+fn position_fixes_hold_the_first_leg() {
+    let dir = tempfile::tempdir().unwrap();
+    let line = dir.path().join("line.toml");
+    std::fs::write(
+        &line,
+        "name = \"t\"\n[[line]]\nname = \"a\"\nstations = [\n  { name = \"A\", chainage_m = 0.0, lat_deg = 9.0, lon_deg = 38.0 },\n  { name = \"B\", chainage_m = 640.0, lat_deg = 9.0, lon_deg = 38.00583 },\n]\n",
+    )
+    .unwrap();
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "monitor",
+            "--synthetic",
+            "fra:5,track_length=700,seed=3",
+            "--speed",
+            "40",
+            "--line",
+            line.to_str().unwrap(),
+            "--speed-scale-error",
+            "2",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = railmon(&args);
+        ok(&o);
+        let s: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        s["line_placement"].clone()
+    };
+    let (without, with) = (run(&[]), run(&["--gps-noise", "5"]));
+    let max = |p: &serde_json::Value| p["max_error_m"].as_f64().unwrap();
+    assert!(max(&without) > 10.0, "{without}");
+    assert!(max(&with) < 6.0, "{with}");
+}

@@ -152,6 +152,28 @@ impl<'s> Locator<'s> {
         self.anchor_at_stop(at_odo)
     }
 
+    /// A position fix (GNSS, map-matched to the line): chainage `fix_m`
+    /// with 1σ `sigma_m`, taken at odometry `odo_m`. Combined with the
+    /// prediction there by their inverse variances (the scalar Kalman
+    /// update); the result anchors the odometry. A fix further than
+    /// [`MATCH_SIGMAS`] of both uncertainties from the prediction is refused
+    /// (a multipath jump, a fix on a parallel track); returns whether taken.
+    pub fn fix(&mut self, odo_m: f64, fix_m: f64, sigma_m: f64) -> bool {
+        if !(odo_m.is_finite() && fix_m.is_finite() && sigma_m.is_finite() && sigma_m > 0.0) {
+            return false;
+        }
+        let (predicted, p_sigma) = self.chainage(odo_m);
+        let (p2, z2) = (sq(p_sigma), sq(sigma_m));
+        if (fix_m - predicted).abs() > MATCH_SIGMAS * libm::sqrt(p2 + z2) {
+            return false;
+        }
+        let gain = p2 / (p2 + z2);
+        self.anchor_m = predicted + gain * (fix_m - predicted);
+        self.anchor_sigma_m = libm::sqrt((1.0 - gain) * p2);
+        self.anchor_odo_m = odo_m;
+        true
+    }
+
     fn anchor_at_stop(&mut self, odo_m: f64) -> Option<usize> {
         let (predicted, sigma) = self.chainage(odo_m);
         let nearest = self.nearest(predicted)?;
@@ -331,6 +353,38 @@ mod tests {
         let (c, s) = loc.chainage(odo);
         assert!((c - st[1]).abs() < 1.0 && s < 1.5, "{c} ± {s}");
         assert!(loc.update(0.0, odo, 0.0).is_none());
+    }
+
+    #[test]
+    fn fixes_of_5_m_noise_at_1_hz_hold_the_first_leg_within_3_m() {
+        // No station stop in 1 km at 40 km/h with a 1 % odometer error:
+        // alone it drifts 10 m; with a fix a second (±5 m, pseudo-random
+        // uniform, σ 2.9 m) it stays within 3 m.
+        let st = [0.0, 5000.0];
+        let (v, dt, e) = (40.0f64 / 3.6, 0.01f64, 0.01);
+        let mut loc = Locator::new(&st, 0.0, STOP_SIGMA_M, Direction::Up);
+        let (mut truth, mut t, mut worst, mut next_fix) = (0.0f64, 0.0f64, 0.0f64, 1.0);
+        let mut k = 0u64;
+        while truth < 1000.0 {
+            truth += v * dt;
+            t += dt;
+            let odo = truth * (1.0 + e);
+            loc.update(t, odo, (v * (1.0 + e)) as f32);
+            if t >= next_fix {
+                next_fix += 1.0;
+                k += 1;
+                let noise = 10.0 * (((k * 2_654_435_761) % 1000) as f64 / 1000.0 - 0.5);
+                assert!(loc.fix(odo, truth + noise, 5.0 / 3f64.sqrt()));
+            }
+            if t > 10.0 {
+                worst = worst.max((loc.chainage(odo).0 - truth).abs());
+            }
+        }
+        std::eprintln!("1 Hz fixes of ±5 m, 1 % odometer error: {worst:.2} m at most");
+        assert!(worst < 3.0, "{worst} m");
+        // A fix 200 m off is refused.
+        let odo = truth * (1.0 + e);
+        assert!(!loc.fix(odo, truth + 200.0, 3.0));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use crate::error::{Failure, InputError};
 use crate::io::output_set::OutputSet;
 use crate::line::file::Network;
-use crate::line::place::{place, Run as LineRun};
+use crate::line::place::{place, Fixes, Run as LineRun};
 use crate::ride::analyse::{analyse, VehicleOption};
 use crate::ride::files::{summary, write_analysis, AnalysisSummary, FILES};
 use clap::Args;
@@ -48,6 +48,10 @@ pub struct AnalyseArgs {
     /// up, the last down).
     #[arg(long, value_name = "STATION", requires = "line")]
     pub start: Option<String>,
+    /// The rides' position fixes (lat_deg, lon_deg) are good to this, m
+    /// (1σ).
+    #[arg(long, value_name = "M", default_value_t = 5.0)]
+    pub gps_sigma: f64,
 }
 
 /// The line, track and start the rides run on, from the options.
@@ -152,14 +156,20 @@ fn one(
     ride: &Path,
     target: &Path,
     vehicle: &VehicleOption,
-    line: Option<&LineRun>,
+    line: Option<&(LineRun, f64)>,
     inputs: &[&Path],
     progress: bool,
 ) -> Result<AnalysisSummary, Failure> {
     let set = OutputSet::begin(target, "--out", inputs)?;
     let analysed = analyse(ride, vehicle, progress)?;
     let s = summary(&analysed);
-    let places = line.map(|l| place(l, &analysed.motion, &analysed.events));
+    let places = line.map(|(l, sigma_m)| {
+        let fixes = Fixes {
+            at: analysed.fixes.clone(),
+            sigma_m: *sigma_m,
+        };
+        place(l, &analysed.motion, &fixes, &analysed.events)
+    });
     write_analysis(set.path(), &analysed, &s, places.as_deref())?;
     set.commit()?;
     Ok(s)
@@ -183,7 +193,11 @@ pub fn run(args: &AnalyseArgs) -> Result<(), Failure> {
         .chain(args.line.as_deref())
         .collect();
     let network = args.line.as_deref().map(Network::read).transpose()?;
-    let line = network.as_ref().map(|n| line_run(args, n)).transpose()?;
+    let line = network
+        .as_ref()
+        .map(|n| line_run(args, n).map(|l| (l, args.gps_sigma)))
+        .transpose()?;
+    crate::limits::GPS_SIGMA_M.option("--gps-sigma", args.gps_sigma)?;
     let results: Vec<Result<AnalysisSummary, Failure>> = files
         .par_iter()
         .zip(&targets)

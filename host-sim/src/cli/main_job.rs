@@ -76,6 +76,7 @@ pub fn run(out: &Path) -> Result<(), Failure> {
         line: None,
         line_name: None,
         speed_scale_error_pct: 0.0,
+        gps_noise_m: None,
     };
     let result = monitor(&ride, std::io::IsTerminal::is_terminal(&std::io::stderr()))?;
     write_outputs(&set.path().join("monitor"), &result)?;

@@ -78,6 +78,10 @@ pub struct MonitorArgs {
     /// odometer reads fast).
     #[arg(long, value_name = "PCT", default_value_t = 0.0)]
     pub speed_scale_error: f64,
+    /// Position fixes once a second along the line, with this noise, m (1σ
+    /// north and east); the line's positions must be known.
+    #[arg(long, value_name = "M", requires = "line")]
+    pub gps_noise: Option<f64>,
     /// Print summary.json on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -103,6 +107,7 @@ impl MonitorArgs {
             line: self.line.clone(),
             line_name: self.line_name.clone(),
             speed_scale_error_pct: self.speed_scale_error,
+            gps_noise_m: self.gps_noise,
         }
     }
 }

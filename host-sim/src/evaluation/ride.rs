@@ -60,6 +60,9 @@ pub struct RideSpec {
     pub line_name: Option<String>,
     /// The speed the monitor is given is off by this, % (a worn wheel).
     pub speed_scale_error_pct: f64,
+    /// Position fixes once a second with this noise, m (1σ, each axis), on a
+    /// line whose positions are known.
+    pub gps_noise_m: Option<f64>,
 }
 
 /// `summary.json`.
@@ -171,6 +174,44 @@ fn sensor_model(name: &str, seed: u64, range_g: u32) -> Result<SensorModel, Inpu
     }
 }
 
+/// A receiver's fixes once a second along the true run: the line's
+/// position at the true chainage, with Gaussian noise of `sigma_m` north and
+/// east (the receiver's error, taken as white: a simplification; real GNSS
+/// errors are correlated over seconds).
+fn simulated_fixes(
+    line: &crate::line::file::Line,
+    start_m: f64,
+    motion: &[crate::evaluation::closed_loop::Motion],
+    sigma_m: f64,
+    seed: u64,
+) -> crate::line::place::Fixes {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x6770_7300);
+    // Two independent normal deviates (Box-Muller).
+    let mut normals = move || {
+        let (u, v): (f64, f64) = (1.0 - rng.gen::<f64>(), rng.gen());
+        let r = sigma_m * (-2.0 * u.ln()).sqrt();
+        let a = 2.0 * core::f64::consts::PI * v;
+        (r * a.cos(), r * a.sin())
+    };
+    let rad = core::f64::consts::PI / 180.0;
+    let mut at = Vec::new();
+    let mut next_s = 1.0;
+    for m in motion {
+        if m.time_s + 1e-9 < next_s {
+            continue;
+        }
+        next_s += 1.0;
+        if let Some((lat, lon)) = line.position(start_m + m.true_run_m) {
+            let (north, east) = normals();
+            let dlat = north / 6_371_000.0 / rad;
+            let dlon = east / (6_371_000.0 * (lat * rad).cos()) / rad;
+            at.push((m.time_s, lat + dlat, lon + dlon));
+        }
+    }
+    crate::line::place::Fixes { at, sigma_m }
+}
+
 /// Runs the ride of `args` and scores it.
 pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure> {
     let vehicle = crate::vehicle::Vehicle::choose(args.preset.as_deref(), args.vehicle.as_ref())?;
@@ -230,6 +271,9 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         }
         (None, None) => end - start,
     };
+    if let Some(g) = args.gps_noise_m {
+        crate::limits::GPS_SIGMA_M.option("--gps-noise", g)?;
+    }
     if !(-5.0..=5.0).contains(&args.speed_scale_error_pct) {
         return Err(InputError::option("--speed-scale-error", "must be in [-5, 5] percent").into());
     }
@@ -405,7 +449,11 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
             .iter()
             .map(|m| (m.time_s, m.odometry_m, m.speed_m_s))
             .collect();
-        let places = crate::line::place::place(&run_on, &motion, &run.events);
+        let fixes = match args.gps_noise_m {
+            Some(sigma_m) => simulated_fixes(l, run_on.start_m, &run.motion, sigma_m, args.seed),
+            None => crate::line::place::Fixes::default(),
+        };
+        let places = crate::line::place::place(&run_on, &motion, &fixes, &run.events);
         let score = super::placement::score(
             run_on.start_m,
             l.stations[1].chainage_m,

@@ -18,6 +18,9 @@
 
 use crate::error::InputError;
 use serde::Deserialize;
+
+/// A fix further than this from the line is not on it (another street), m.
+pub const MATCH_OFFSET_M: f64 = 30.0;
 use std::path::Path;
 
 /// A network of lines.
@@ -202,10 +205,53 @@ impl Line {
             })
     }
 
-    /// Latitude and longitude at `chainage_m`, where known: linear between
-    /// the nearest known points (stations with positions and the
-    /// alignment's), none beyond them.
-    pub fn position(&self, chainage_m: f64) -> Option<(f64, f64)> {
+    /// The chainage whose position is nearest to (`lat`, `lon`) within
+    /// `window_m` of chainage `near_m` (map matching onto the polyline of
+    /// known points, in a local flat projection: a line is a few km across),
+    /// and the point's distance from the line, m; `None` beyond
+    /// [`MATCH_OFFSET_M`] of it or where positions are not known.
+    pub fn chainage_of(
+        &self,
+        lat: f64,
+        lon: f64,
+        near_m: f64,
+        window_m: f64,
+    ) -> Option<(f64, f64)> {
+        let pts = self.known_points();
+        let (r, rad) = (6_371_000.0, core::f64::consts::PI / 180.0);
+        let xy = |p: &[f64; 3]| {
+            (
+                (p[1] - lon) * rad * r * (lat * rad).cos(),
+                (p[0] - lat) * rad * r,
+            )
+        };
+        let mut best: Option<(f64, f64)> = None;
+        for w in pts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if b[2] < near_m - window_m || a[2] > near_m + window_m {
+                continue;
+            }
+            let ((ax, ay), (bx, by)) = (xy(&a), xy(&b));
+            let (dx, dy) = (bx - ax, by - ay);
+            let len2 = dx * dx + dy * dy;
+            // The fix is the origin: the projection of (0, 0) on the segment.
+            let t = if len2 > 0.0 {
+                (-(ax * dx + ay * dy) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let (px, py) = (ax + t * dx, ay + t * dy);
+            let off = (px * px + py * py).sqrt();
+            let c = a[2] + t * (b[2] - a[2]);
+            if best.is_none_or(|(_, o)| off < o) {
+                best = Some((c, off));
+            }
+        }
+        best.filter(|&(_, off)| off <= MATCH_OFFSET_M)
+    }
+
+    /// Stations with positions and the alignment's points, by chainage.
+    fn known_points(&self) -> Vec<[f64; 3]> {
         let mut pts: Vec<[f64; 3]> = self
             .stations
             .iter()
@@ -213,6 +259,14 @@ impl Line {
             .chain(self.alignment.iter().copied())
             .collect();
         pts.sort_by(|a, b| a[2].total_cmp(&b[2]));
+        pts
+    }
+
+    /// Latitude and longitude at `chainage_m`, where known: linear between
+    /// the nearest known points (stations with positions and the
+    /// alignment's), none beyond them.
+    pub fn position(&self, chainage_m: f64) -> Option<(f64, f64)> {
+        let pts = self.known_points();
         let i = pts.partition_point(|p| p[2] <= chainage_m);
         if i == 0 || i == pts.len() {
             return None;
@@ -248,6 +302,22 @@ stations = [
         assert!((lat - 9.0025).abs() < 1e-12 && (lon - 38.005).abs() < 1e-12);
         assert!(l.position(-1.0).is_none());
         assert!(l.station("S3", "--start").is_err());
+    }
+
+    #[test]
+    fn a_position_on_the_line_maps_back_to_its_chainage() {
+        let n = Network::parse(Path::new("l.toml"), TWO).unwrap();
+        let l = &n.lines[0];
+        for c in [0.0, 123.4, 800.0, 1599.0] {
+            let (lat, lon) = l.position(c).unwrap();
+            let (back, off) = l.chainage_of(lat, lon, c, 200.0).unwrap();
+            assert!((back - c).abs() < 1e-6 && off < 1e-6, "{c}: {back} {off}");
+        }
+        // 100 m off the line is on no line.
+        let (lat, lon) = l.position(400.0).unwrap();
+        assert!(l
+            .chainage_of(lat + 0.0009, lon - 0.0018, 400.0, 200.0)
+            .is_none());
     }
 
     #[test]

@@ -82,6 +82,9 @@ pub struct AnalysedRide {
     /// The train's motion every [`MOTION_STEP_S`]: time, the monitor's
     /// odometry and the speed (what placing on the line runs on).
     pub motion: Vec<(f64, f64, f32)>,
+    /// The rows' position fixes (time, lat, lon), one per
+    /// [`MOTION_STEP_S`] at most.
+    pub fixes: Vec<(f64, f64, f64)>,
 }
 
 /// How often the motion is kept, s (a stop lasts seconds).
@@ -342,6 +345,7 @@ struct Run<'m, 'd> {
     gravity: (f64, usize),
     header_line: usize,
     motion: Vec<(f64, f64, f32)>,
+    fixes: Vec<(f64, f64, f64)>,
 }
 
 impl<'m, 'd> Run<'m, 'd> {
@@ -360,6 +364,7 @@ impl<'m, 'd> Run<'m, 'd> {
             gravity: (0.0, 0),
             header_line,
             motion: Vec::new(),
+            fixes: Vec::new(),
         }
     }
 
@@ -412,11 +417,21 @@ impl<'m, 'd> Run<'m, 'd> {
             speed_unknown_samples: self.speed_unknown,
             stopped,
             motion: self.motion,
+            fixes: self.fixes,
         })
     }
 
     /// A row of a ride file: the speed held where it is unknown.
     fn push(&mut self, path: &Path, row: &Row) -> Result<(), Failure> {
+        if let Some((lat, lon)) = row.fix {
+            if self
+                .fixes
+                .last()
+                .is_none_or(|f| row.time_s - f.0 >= MOTION_STEP_S)
+            {
+                self.fixes.push((row.time_s, lat, lon));
+            }
+        }
         if let Some(v) = row.speed_km_h {
             self.speed_m_s = (v / 3.6) as f32;
         }
