@@ -8,12 +8,12 @@
 //! odometry alone drifts by a per cent of the distance run. A tram stops at
 //! every station at the platform's stopping mark, within about a metre; a
 //! stop whose predicted chainage lies within the prediction's uncertainty of
-//! a station is that station: the chainage is re-anchored there, and the
-//! ratio of the stations' spacing to the odometry run between them is a
-//! measurement of the odometer's scale, combined with the estimate so far by
-//! its inverse variance (a 1-D least squares, e.g. Groves, *Principles of
-//! GNSS, Inertial, and Multisensor Integrated Navigation Systems*, 2013,
-//! ch. 3). A stop that matches no station (a signal) anchors nothing.
+//! a station is that station: a measurement of the chainage there, which,
+//! against the odometry run since the last one, also measures the
+//! odometer's scale (a two-state Kalman filter over chainage and scale:
+//! Groves, *Principles of GNSS, Inertial, and Multisensor Integrated
+//! Navigation Systems*, 2013, ch. 3). Position fixes are measurements too.
+//! A stop that matches no station (a signal) anchors nothing.
 //!
 //! No heap: the stations are the caller's slice, chainages ascending.
 
@@ -53,18 +53,27 @@ impl Direction {
     }
 }
 
-/// Chainage from odometry, re-anchored at station stops.
+/// Chainage from odometry, re-anchored at station stops and position fixes.
+///
+/// A two-state Kalman filter (Groves, ch. 3) over the chainage at the last
+/// update and the odometer's scale: odometry propagates the chainage
+/// (`c += ±s·Δodo`, the covariance through the same Jacobian); a station
+/// stop (σ [`STOP_SIGMA_M`]) and a fix (its σ) are measurements of the
+/// chainage, which correct the scale through their correlation. The scale's
+/// uncertainty is thus kept as what it is, a bias, not a noise.
 #[derive(Clone, Debug)]
 pub struct Locator<'s> {
     stations: &'s [f64],
     sign: f64,
-    anchor_odo_m: f64,
-    anchor_m: f64,
-    anchor_sigma_m: f64,
+    /// The odometry the state is at, m.
+    odo_m: f64,
+    /// The chainage there, m, and the scale.
+    chainage_m: f64,
     scale: f64,
-    scale_sigma: f64,
-    /// The last station anchored: its index and the odometry there.
-    last_station: Option<(usize, f64)>,
+    /// Covariance of (chainage, scale).
+    p_cc: f64,
+    p_cs: f64,
+    p_ss: f64,
     /// Since when the train stands (time, odometry), if it does.
     standing: Option<(f64, f64)>,
     /// This standstill has been judged already.
@@ -75,33 +84,28 @@ pub struct Locator<'s> {
 impl<'s> Locator<'s> {
     /// A locator that starts at `start_m` (known to `start_sigma_m`, 1σ),
     /// running `direction`, on a line of `stations` (chainages, m,
-    /// ascending).
+    /// ascending). A ride starting at a station starts from its stopping
+    /// mark: the start is that measurement, and the next station teaches
+    /// the scale.
     pub fn new(
         stations: &'s [f64],
         start_m: f64,
         start_sigma_m: f64,
         direction: Direction,
     ) -> Self {
-        let mut l = Self {
+        Self {
             stations,
             sign: direction.sign(),
-            anchor_odo_m: 0.0,
-            anchor_m: start_m,
-            anchor_sigma_m: start_sigma_m,
+            odo_m: 0.0,
+            chainage_m: start_m,
             scale: 1.0,
-            scale_sigma: SCALE_SIGMA,
-            last_station: None,
+            p_cc: sq(start_sigma_m),
+            p_cs: 0.0,
+            p_ss: sq(SCALE_SIGMA),
             standing: None,
             judged: false,
             anchors: 0,
-        };
-        // A ride that starts at a station (within 3σ) has it as its first
-        // anchor: the odometer's scale is learnt from the next one.
-        l.last_station = l
-            .nearest(start_m)
-            .filter(|&i| (stations[i] - start_m).abs() <= MATCH_SIGMAS * start_sigma_m)
-            .map(|i| (i, 0.0));
-        l
+        }
     }
 
     /// Starts with an odometer scale known from before (the board keeps the
@@ -110,22 +114,23 @@ impl<'s> Locator<'s> {
     pub fn with_scale(mut self, scale: f64, sigma: f64) -> Self {
         if scale.is_finite() && scale > 0.0 && sigma.is_finite() && sigma > 0.0 {
             self.scale = scale;
-            self.scale_sigma = sigma;
+            self.p_ss = sq(sigma);
+            self.p_cs = 0.0;
         }
         self
     }
 
     /// The chainage at odometry `odo_m` and its uncertainty (1σ), m.
     pub fn chainage(&self, odo_m: f64) -> (f64, f64) {
-        let run = odo_m - self.anchor_odo_m;
-        let c = self.anchor_m + self.sign * self.scale * run;
-        let s = libm::sqrt(self.anchor_sigma_m * self.anchor_sigma_m + sq(self.scale_sigma * run));
-        (c, s)
+        let d = self.sign * (odo_m - self.odo_m);
+        let c = self.chainage_m + self.scale * d;
+        let var = self.p_cc + 2.0 * d * self.p_cs + d * d * self.p_ss;
+        (c, libm::sqrt(var.max(0.0)))
     }
 
     /// The odometer's scale (true metres per odometer metre) and its 1σ.
     pub fn scale(&self) -> (f64, f64) {
-        (self.scale, self.scale_sigma)
+        (self.scale, libm::sqrt(self.p_ss.max(0.0)))
     }
 
     /// Stations anchored so far.
@@ -153,25 +158,38 @@ impl<'s> Locator<'s> {
     }
 
     /// A position fix (GNSS, map-matched to the line): chainage `fix_m`
-    /// with 1σ `sigma_m`, taken at odometry `odo_m`. Combined with the
-    /// prediction there by their inverse variances (the scalar Kalman
-    /// update); the result anchors the odometry. A fix further than
-    /// [`MATCH_SIGMAS`] of both uncertainties from the prediction is refused
-    /// (a multipath jump, a fix on a parallel track); returns whether taken.
+    /// with 1σ `sigma_m`, taken at odometry `odo_m`. A fix further than
+    /// [`MATCH_SIGMAS`] of the prediction's and its own uncertainty is
+    /// refused (a multipath jump, a fix on a parallel street); returns
+    /// whether it was taken.
     pub fn fix(&mut self, odo_m: f64, fix_m: f64, sigma_m: f64) -> bool {
         if !(odo_m.is_finite() && fix_m.is_finite() && sigma_m.is_finite() && sigma_m > 0.0) {
             return false;
         }
         let (predicted, p_sigma) = self.chainage(odo_m);
-        let (p2, z2) = (sq(p_sigma), sq(sigma_m));
-        if (fix_m - predicted).abs() > MATCH_SIGMAS * libm::sqrt(p2 + z2) {
+        if (fix_m - predicted).abs() > MATCH_SIGMAS * libm::sqrt(sq(p_sigma) + sq(sigma_m)) {
             return false;
         }
-        let gain = p2 / (p2 + z2);
-        self.anchor_m = predicted + gain * (fix_m - predicted);
-        self.anchor_sigma_m = libm::sqrt((1.0 - gain) * p2);
-        self.anchor_odo_m = odo_m;
+        self.measure(odo_m, fix_m, sigma_m);
         true
+    }
+
+    /// Moves the state to `odo_m` and takes the chainage measurement `z_m`
+    /// (1σ `sigma_m`): the Kalman update with `H = [1 0]`.
+    fn measure(&mut self, odo_m: f64, z_m: f64, sigma_m: f64) {
+        let d = self.sign * (odo_m - self.odo_m);
+        self.chainage_m += self.scale * d;
+        let p_cc = self.p_cc + 2.0 * d * self.p_cs + d * d * self.p_ss;
+        let p_cs = self.p_cs + d * self.p_ss;
+        self.odo_m = odo_m;
+        let s = p_cc + sq(sigma_m);
+        let (k_c, k_s) = (p_cc / s, p_cs / s);
+        let innovation = z_m - self.chainage_m;
+        self.chainage_m += k_c * innovation;
+        self.scale += k_s * innovation;
+        self.p_ss -= k_s * p_cs;
+        self.p_cs = p_cs - k_c * p_cs;
+        self.p_cc = p_cc - k_c * p_cc;
     }
 
     fn anchor_at_stop(&mut self, odo_m: f64) -> Option<usize> {
@@ -182,21 +200,7 @@ impl<'s> Locator<'s> {
         if (station_m - predicted).abs() > window {
             return None; // a stop between stations
         }
-        if let Some((prev, prev_odo)) = self.last_station {
-            let run = odo_m - prev_odo;
-            if prev != nearest && run.abs() > 1.0 {
-                // The stations' spacing over the odometry between them.
-                let measured = (station_m - self.stations[prev]).abs() / run.abs();
-                let m_sigma = core::f64::consts::SQRT_2 * STOP_SIGMA_M / run.abs();
-                let (w_est, w_meas) = (1.0 / sq(self.scale_sigma), 1.0 / sq(m_sigma));
-                self.scale = (w_est * self.scale + w_meas * measured) / (w_est + w_meas);
-                self.scale_sigma = libm::sqrt(1.0 / (w_est + w_meas));
-            }
-        }
-        self.anchor_odo_m = odo_m;
-        self.anchor_m = station_m;
-        self.anchor_sigma_m = STOP_SIGMA_M;
-        self.last_station = Some((nearest, odo_m));
+        self.measure(odo_m, station_m, STOP_SIGMA_M);
         self.anchors += 1;
         Some(nearest)
     }
@@ -404,6 +408,7 @@ mod tests {
                 k == 300
             );
         }
-        assert!((loc.chainage(odo).0 - next).abs() < 1e-9);
+        // The stop is the station, weighed against a prediction 16 m uncertain.
+        assert!((loc.chainage(odo).0 - next).abs() < 0.1);
     }
 }
