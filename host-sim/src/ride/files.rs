@@ -98,6 +98,37 @@ pub fn sections(ride: &AnalysedRide) -> Vec<SectionRow> {
         .collect()
 }
 
+/// One comfort interval the monitor reported at one floor point.
+struct ComfortInterval {
+    time_s: f64,
+    point: &'static str,
+    wb_rms_m_s2: f32,
+    wk_rms_m_s2: f32,
+    n_mv: Option<f32>,
+    cc_z: f32,
+}
+
+/// The monitor's comfort intervals, from its events.
+fn comfort_intervals(ride: &AnalysedRide) -> impl Iterator<Item = ComfortInterval> + '_ {
+    ride.events.iter().filter_map(|e| match e.kind {
+        EventKind::Comfort {
+            point,
+            wb_rms_m_s2,
+            wk_rms_m_s2,
+            n_mv,
+            cc_z,
+        } => Some(ComfortInterval {
+            time_s: e.time_s,
+            point: point.name(),
+            wb_rms_m_s2,
+            wk_rms_m_s2,
+            n_mv,
+            cc_z,
+        }),
+        _ => None,
+    })
+}
+
 /// The summary of `ride`.
 pub fn summary(ride: &AnalysedRide) -> AnalysisSummary {
     let mut events_by_kind = BTreeMap::new();
@@ -113,22 +144,13 @@ pub fn summary(ride: &AnalysedRide) -> AnalysisSummary {
     hundred.sort_by(|a, b| b.peak_m.abs().total_cmp(&a.peak_m.abs()));
     hundred.truncate(5);
     let mut comfort: BTreeMap<&'static str, (usize, f64, f64, Option<f32>)> = BTreeMap::new();
-    for e in &ride.events {
-        if let EventKind::Comfort {
-            point,
-            wb_rms_m_s2,
-            wk_rms_m_s2,
-            n_mv,
-            ..
-        } = e.kind
-        {
-            let c = comfort.entry(point.name()).or_default();
-            c.0 += 1;
-            c.1 += f64::from(wb_rms_m_s2);
-            c.2 += f64::from(wk_rms_m_s2);
-            if n_mv.is_some() {
-                c.3 = n_mv;
-            }
+    for c in comfort_intervals(ride) {
+        let m = comfort.entry(c.point).or_default();
+        m.0 += 1;
+        m.1 += f64::from(c.wb_rms_m_s2);
+        m.2 += f64::from(c.wk_rms_m_s2);
+        if c.n_mv.is_some() {
+            m.3 = c.n_mv;
         }
     }
     AnalysisSummary {
@@ -274,23 +296,13 @@ pub fn write_analysis(
             "# railmon analyse: estimated carbody floor comfort per interval: Wb and Wk weighted r.m.s. (ISO 2631-1), m/s^2; N_MV (EN 12299); Cc_z"
         )?;
         writeln!(w, "time_s,point,wb_rms_m_s2,wk_rms_m_s2,n_mv,cc_z")?;
-        for e in &ride.events {
-            if let EventKind::Comfort {
-                point,
-                wb_rms_m_s2,
-                wk_rms_m_s2,
-                n_mv,
-                cc_z,
-            } = e.kind
-            {
-                let n_mv = n_mv.map_or(String::new(), |n| n.to_string());
-                writeln!(
-                    w,
-                    "{},{},{wb_rms_m_s2},{wk_rms_m_s2},{n_mv},{cc_z}",
-                    e.time_s,
-                    point.name()
-                )?;
-            }
+        for c in comfort_intervals(ride) {
+            let n_mv = c.n_mv.map_or(String::new(), |n| n.to_string());
+            writeln!(
+                w,
+                "{},{},{},{},{n_mv},{}",
+                c.time_s, c.point, c.wb_rms_m_s2, c.wk_rms_m_s2, c.cc_z
+            )?;
         }
         Ok(())
     })?;
@@ -316,18 +328,10 @@ fn plot(dir: &Path, ride: &AnalysedRide, secs: &[SectionRow]) -> Result<(), Fail
     )
     .with_series("peak |D1|", &x, &peak)
     .with_series("std", &x, &std);
-    let (mut t, mut wb) = (Vec::new(), Vec::new());
-    for e in &ride.events {
-        if let EventKind::Comfort {
-            point, wb_rms_m_s2, ..
-        } = e.kind
-        {
-            if point.name() == "front" {
-                t.push(e.time_s);
-                wb.push(f64::from(wb_rms_m_s2));
-            }
-        }
-    }
+    let (t, wb): (Vec<f64>, Vec<f64>) = comfort_intervals(ride)
+        .filter(|c| c.point == "front")
+        .map(|c| (c.time_s, f64::from(c.wb_rms_m_s2)))
+        .unzip();
     let comfort = Chart::new(
         "Front floor Wb r.m.s. per interval (estimated)",
         "Time (s)",
