@@ -88,7 +88,7 @@ fn run_with(
     spi.start();
     let mut reporter = Reporter::new(&DESIGN).unwrap();
     if let Some(l) = line {
-        reporter = reporter.on_line_with(l, learnt);
+        reporter.set_line(l, learnt);
     }
     let mut sensor = SensorLoop::new(driver);
     let mut stamps = ReplayStamps(&spi);

@@ -70,6 +70,39 @@ pub fn build_firmware(target_dir: &Path) -> PathBuf {
     target_dir.join(TARGET).join("firmware")
 }
 
+/// The NUCLEO-F411RE board's firmware (`firmware/boards/stm32f4`, the
+/// `firmware` profile), built into `target_dir`: the ELF that is flashed,
+/// whose size the flash budget is about. Panics, saying why, on failure.
+pub fn build_board(target_dir: &Path) -> PathBuf {
+    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
+    cmd.current_dir(workspace_root())
+        .env("CARGO_TARGET_DIR", target_dir)
+        .env_remove("RAILMON_BOARD_LINE")
+        .args([
+            "build",
+            "-p",
+            "railmon-board-stm32f4",
+            "--profile",
+            "firmware",
+            "--target",
+            TARGET,
+        ]);
+    let out = cmd
+        .stdin(Stdio::null())
+        .output()
+        .expect("run cargo to build the board's firmware");
+    assert!(
+        out.status.success(),
+        "building the board's firmware for {TARGET} failed ({})\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    target_dir
+        .join(TARGET)
+        .join("firmware")
+        .join("railmon-stm32f4")
+}
+
 /// The firmware of the tests and the cost report, built once per process in
 /// `target/qemu-test` (the outer `cargo test` holds the lock on the usual
 /// target dir; `scripts/test-all.sh` builds it there beforehand).

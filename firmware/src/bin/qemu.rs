@@ -201,7 +201,7 @@ mod board {
                     learnt.push(&e.data);
                 }
             }
-            reporter = reporter.on_line_with(l, learnt.scale());
+            reporter.set_line(l, learnt.scale());
         }
         let mut sensor = SensorLoop::new(driver);
         let mut log_encoder = FrameEncoder::new(Some(1));

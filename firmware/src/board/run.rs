@@ -3,7 +3,7 @@
 //! - [`Reporter`]: sample in, frame bodies out. It runs the core monitor and
 //!   turns what it raises into telemetry: each event, and a status report
 //!   every [`STATUS_EVERY_SAMPLES`] samples. Given its line
-//!   ([`Reporter::on_line`]) it places each event at its chainage and sends
+//!   ([`Reporter::set_line`]) it places each event at its chainage and sends
 //!   its position with each status. The host's `railmon replay` drives the
 //!   very same type, so the firmware and the host emit the same frames from
 //!   the same samples.
@@ -111,22 +111,18 @@ impl<'d> Reporter<'d> {
         })
     }
 
-    /// The reporter of a board on `line`, starting standing at its start:
-    /// its events are [`FrameBody::Placed`], and a [`FrameBody::Position`]
-    /// follows each status and each station anchor.
-    pub fn on_line(self, line: &'d BoardLine) -> Self {
-        self.on_line_with(line, None)
-    }
-
-    /// [`Reporter::on_line`] with the odometer scale learnt on an earlier
-    /// ride (see [`crate::board::line::LearntScale`]), if there is one.
-    pub fn on_line_with(mut self, line: &'d BoardLine, learnt: Option<(f64, f64)>) -> Self {
+    /// Puts the board on `line`, standing at its start: its events become
+    /// [`FrameBody::Placed`], and a [`FrameBody::Position`] follows each
+    /// status and each station anchor. `learnt` is the odometer scale learnt
+    /// on an earlier ride (see [`crate::board::line::LearntScale`]), if there
+    /// is one. In place: a reporter is 15 KB, and each move of it by value
+    /// is a copy on the board's stack.
+    pub fn set_line(&mut self, line: &'d BoardLine, learnt: Option<(f64, f64)>) {
         let locator = line.locator();
         self.locator = Some(match learnt {
             Some((scale, sigma)) => locator.with_scale(scale, sigma),
             None => locator,
         });
-        self
     }
 
     /// The monitor, for its estimate and counters.

@@ -91,7 +91,7 @@ pub fn replay(
     let mut reporter =
         Reporter::new(&design).map_err(|e| Failure::Other(format!("the monitor: {e}")))?;
     if let Some(l) = line {
-        reporter = reporter.on_line(l);
+        reporter.set_line(l, None);
     }
     let mut telemetry = Telemetry::new(Vec::new(), Some(1));
     let mut emit = |body: &FrameBody| {

@@ -2,8 +2,12 @@
 //! measured, and checked against its budgets (exit status 1 when one is
 //! exceeded; CI runs this).
 //!
-//! - Flash and static RAM: from the section headers of the `qemu` ELF
-//!   (the `firmware` profile, thumbv7em-none-eabihf, as the tests build it): flash is everything loaded below
+//! - Flash and static RAM: from the section headers of the ELFs (the
+//!   `firmware` profile, thumbv7em-none-eabihf): the NUCLEO-F411RE board's
+//!   (`firmware/boards/stm32f4`, what is flashed: its flash is the budgeted
+//!   figure) and the `qemu` one the tests boot (the same loop with the
+//!   replayed sensor, semihosting and this meter in place of the HAL:
+//!   reported beside it). Flash is everything loaded below
 //!   0x2000_0000 (vector table, code, read-only data with the baked monitor
 //!   design) plus the initial values of `.data`; static RAM is what lies in
 //!   memory.x's RAM region (`.data`, `.bss`, `.uninit`). The REPLAY and
@@ -26,19 +30,22 @@
 //!   load of the recording from the host.
 
 use object::{Object, ObjectSection, SectionFlags};
-use railmon_tests::qemu::{cost_figures, firmware_dir, run_elf, workspace_root, ICOUNT};
+use railmon_tests::qemu::{
+    build_board, cost_figures, firmware_dir, run_elf, workspace_root, ICOUNT,
+};
 use serde_json::json;
 use std::path::Path;
 use std::process::ExitCode;
 
-/// Average instructions per sample: at 1 kHz, 36 % of the NUCLEO-F411RE's
-/// 84 MHz core at one instruction a cycle.
-const BUDGET_INSTRUCTIONS_AVG: u64 = 30_000;
-/// Flash, bytes: the board's program region (memory.x: sectors 0-5,
-/// 256 KiB) less 32 KiB of headroom.
-const BUDGET_FLASH: u64 = 224 * 1024;
-/// Static RAM plus stack, bytes: three quarters of the board's 128 KiB.
-const BUDGET_RAM: u64 = 96 * 1024;
+/// Average instructions per sample (issue 6's budget, restored by issue
+/// 20): at 1 kHz, 18 % of the NUCLEO-F411RE's 84 MHz core at one
+/// instruction a cycle.
+const BUDGET_INSTRUCTIONS_AVG: u64 = 15_000;
+/// Flash of the board's firmware, bytes (issues 6 and 20): half the
+/// board's 256 KiB program region (memory.x: sectors 0-5).
+const BUDGET_FLASH: u64 = 128 * 1024;
+/// Static RAM plus stack, bytes (issues 6 and 20): half the board's 128 KiB.
+const BUDGET_RAM: u64 = 64 * 1024;
 
 const RAM_START: u64 = 0x2000_0000;
 /// End of memory.x's RAM region (REPLAY starts here).
@@ -165,6 +172,8 @@ fn main() -> ExitCode {
 fn report(json: bool) -> Result<bool, String> {
     let elf = firmware_dir().join("qemu");
     let s = sizes(&elf)?;
+    let board_elf = build_board(&workspace_root().join("target").join("qemu-test"));
+    let board = sizes(&board_elf)?;
     let clean = measure(&elf, &[])?;
     let faulty = measure(&elf, &fault_args())?;
     let placed = measure(&elf, &line_args()?)?;
@@ -177,13 +186,19 @@ fn report(json: bool) -> Result<bool, String> {
             avg,
             BUDGET_INSTRUCTIONS_AVG,
         ),
-        ("flash, bytes", s.flash, BUDGET_FLASH),
+        (
+            "flash of the board's firmware, bytes",
+            board.flash,
+            BUDGET_FLASH,
+        ),
         ("RAM (static + stack), bytes", ram, BUDGET_RAM),
     ];
     let ok = checks.iter().all(|&(_, v, b)| v <= b);
     if json {
         let doc = json!({
-            "flash_bytes": s.flash,
+            "flash_bytes": board.flash,
+            "board_ram_static_bytes": board.ram_static,
+            "qemu_flash_bytes": s.flash,
             "ram_static_bytes": s.ram_static,
             "stack_high_water_bytes": stack,
             "ram_bytes": ram,
@@ -200,7 +215,11 @@ fn report(json: bool) -> Result<bool, String> {
         });
         println!("{doc:#}");
     } else {
-        println!("railmon firmware cost (qemu binary, {}):", elf.display());
+        println!(
+            "railmon firmware cost (instructions and stack: {}; flash: {}):",
+            elf.display(),
+            board_elf.display()
+        );
         println!("| figure | clean | with faults | on a line | budget |");
         println!("|---|---|---|---|---|");
         let row = |what: &str, f: fn(&Counts) -> u64, budget: &str| {
@@ -222,7 +241,15 @@ fn report(json: bool) -> Result<bool, String> {
         row("stack high-water, bytes", |c| c.stack, "");
         println!("| static RAM, bytes | {} | | | |", s.ram_static);
         println!("| RAM (static + stack), bytes | {ram} | | | {BUDGET_RAM} |");
-        println!("| flash, bytes | {} | | | {BUDGET_FLASH} |", s.flash);
+        println!(
+            "| flash of the board's firmware (railmon-stm32f4), bytes | {} | | | {BUDGET_FLASH} |",
+            board.flash
+        );
+        println!(
+            "| static RAM of the board's firmware, bytes | {} | | | |",
+            board.ram_static
+        );
+        println!("| flash of the qemu binary, bytes | {} | | | |", s.flash);
         for (name, size) in &s.other {
             println!("| {name} (QEMU stand-in, not budgeted), bytes | {size} | | | |");
         }

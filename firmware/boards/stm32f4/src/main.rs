@@ -318,7 +318,7 @@ mod board {
                     learnt.push(&e.data);
                 }
             }
-            reporter = reporter.on_line_with(l, learnt.scale());
+            reporter.set_line(l, learnt.scale());
         }
         let mut stamps = BoardStamps {
             clock: Clock { last: 0, high: 0 },
