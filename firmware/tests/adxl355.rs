@@ -667,7 +667,8 @@ fn fifo_sets_are_read_and_realigned() {
             overrun: true,
             skipped_entries: 0,
             saturated: 1,
-            corrupt: false
+            corrupt: false,
+            interrupted: false,
         }
     );
     assert_eq!(out[0], RawSample { x: 1, y: 2, z: 3 });

@@ -1,6 +1,7 @@
 //! The board's loop on the host: the firmware's ADXL355 driver on a replayed
 //! part, the core monitor on the baked design, faults injected in the replay.
-//! Checks what the loop promises: a sample per step, one `sensor_fault` per
+//! Checks what the loop promises: every sample the FIFO holds per step (none
+//! lost while it has room, a loss reported), one `sensor_fault` per
 //! outage, a re-initialisation every `RETRIES_BEFORE_REINIT` failures, the
 //! watchdog fed on every step whatever happened, and that the reporter's
 //! frames are the samples' events and a status per second.
@@ -102,7 +103,7 @@ fn run_with(
         match sensor.step(&mut reporter, &mut stamps, &mut dog, &mut |b| {
             frames.push(*b)
         }) {
-            StepOutcome::Sample => {}
+            StepOutcome::Samples(_) => {}
             StepOutcome::Failed {
                 kind,
                 reinitialised,
@@ -164,7 +165,9 @@ fn clean_replay_gives_one_sample_per_step_and_a_status_per_second() {
 #[test]
 fn a_bus_outage_is_one_event_retries_and_reinitialisations_then_recovery() {
     // 20 failing transactions from record 1000: each failed read costs one
-    // (the STATUS read), each failed re-initialisation one (the reset write).
+    // (the STATUS read), each failed recovery one (the ID read). Record 999
+    // is in the FIFO, not yet read, when the bus fails: the outage's event
+    // follows the last sample read (0.998 s), and 999 is read after it.
     let o = run(
         &recording(3000),
         &[Fault::BusError {
@@ -176,8 +179,8 @@ fn a_bus_outage_is_one_event_retries_and_reinitialisations_then_recovery() {
     assert_eq!(faults.len(), 1, "one event per outage: {faults:?}");
     assert_eq!(faults[0].1, SensorFaultKind::BusError);
     assert!(
-        (faults[0].0 - 0.999).abs() < 1e-9,
-        "stamped at the last sample"
+        (faults[0].0 - 0.998).abs() < 1e-9,
+        "stamped at the last sample read: {faults:?}"
     );
     // Every step fed the watchdog, failed or not.
     assert_eq!(o.fed, o.steps);
@@ -363,5 +366,103 @@ fn the_scale_learnt_on_one_ride_holds_the_next_rides_first_leg() {
         "{} {}",
         last_error(&blind),
         last_error(&next)
+    );
+}
+
+/// The loop on a clocked replay whose every step costs `step_ns` of the
+/// board's time (the driver's waits add theirs): the frames, the replay's
+/// lost samples, and the most samples one step brought.
+fn run_clocked(bytes: &[u8], faults: &[Fault], step_ns: u64) -> (Vec<FrameBody>, u32, u32) {
+    use core::cell::Cell;
+    use railmon_firmware::replay::spi::ClockDelay;
+    let now_ns = Cell::new(0u64);
+    let clock = || now_ns.get();
+    let rec = Recording::parse(bytes).unwrap();
+    let spi = ReplaySpi::new(rec)
+        .with_faults(faults)
+        .unwrap()
+        .with_clock(&clock);
+    let config = Config::new(Range::G8, OutputDataRate::Hz1000);
+    let mut driver = Adxl355::new(&spi, ClockDelay(&now_ns), config);
+    driver.init().unwrap();
+    driver.self_test(&SelfTestConfig::default()).unwrap();
+    spi.start();
+    let mut reporter = Reporter::new(&DESIGN).unwrap();
+    let mut sensor = SensorLoop::new(driver);
+    let mut stamps = ReplayStamps(&spi);
+    let mut frames = Vec::new();
+    let mut most = 0;
+    let mut steps = 0;
+    while !spi.finished() {
+        steps += 1;
+        assert!(steps < 100_000, "the loop does not finish");
+        sensor.wait_for_data();
+        if let StepOutcome::Samples(n) =
+            sensor.step(&mut reporter, &mut stamps, &mut NoWatchdog, &mut |b| {
+                frames.push(*b)
+            })
+        {
+            most = most.max(n);
+        }
+        now_ns.set(now_ns.get() + step_ns);
+    }
+    (frames, spi.stats().lost, most)
+}
+
+use railmon_firmware::board::run::NoWatchdog;
+
+#[test]
+fn a_loop_slower_than_the_data_loses_nothing_while_the_fifo_has_room() {
+    let bytes = recording(3000);
+    let (untimed, _, _) = run_clocked(&bytes, &[], 0);
+    // 20 ms a step: 20 samples wait in the FIFO each time, none lost, and
+    // the monitor sees the very samples, stamps and events of a fast loop.
+    let (slow, lost, most) = run_clocked(&bytes, &[], 20_000_000);
+    assert_eq!(lost, 0);
+    assert!((20..=21).contains(&most), "{most} samples in one step");
+    assert_eq!(slow, untimed, "the same frames");
+    let faults = sensor_faults(&slow);
+    assert!(faults.is_empty(), "{faults:?}");
+}
+
+#[test]
+fn a_loop_slower_than_the_fifo_loses_samples_and_says_so() {
+    let bytes = recording(3000);
+    // 40 ms a step: 8 of every 40 samples are lost to the full FIFO.
+    let (frames, lost, most) = run_clocked(&bytes, &[], 40_000_000);
+    assert_eq!(most, 32);
+    assert!(lost > 500, "{lost} lost");
+    let faults = sensor_faults(&frames);
+    assert!(
+        faults
+            .iter()
+            .any(|&(_, k)| k == SensorFaultKind::MissingSamples),
+        "{faults:?}"
+    );
+}
+
+#[test]
+fn a_bus_outage_keeps_the_samples_converted_meanwhile() {
+    let bytes = recording(3000);
+    // 1 ms a step, so that the part converts during the outage; the loop
+    // recovers the part without a reset, which would empty its FIFO.
+    let faults = [Fault::BusError {
+        at: 1000,
+        transactions: 12,
+    }];
+    let (frames, lost, most) = run_clocked(&bytes, &faults, 1_000_000);
+    assert_eq!(lost, 0);
+    assert!(most > 1, "the outage's samples waited in the FIFO");
+    let statuses: Vec<_> = frames
+        .iter()
+        .filter_map(|f| match f {
+            FrameBody::Status(s) => Some(s.samples),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(
+        statuses.last(),
+        Some(&3000),
+        "every sample reached the monitor"
     );
 }

@@ -330,6 +330,10 @@ pub struct FifoRead {
     pub saturated: usize,
     /// The axis markers made no sense; reading stopped there.
     pub corrupt: bool,
+    /// A bus error stopped the read after the samples it returns (a read
+    /// that fails before its first sample is an error instead): the
+    /// samples already taken from the FIFO are kept.
+    pub interrupted: bool,
 }
 
 /// The ADXL355 on an SPI device.
@@ -403,6 +407,31 @@ impl<SPI: SpiDevice, D: DelayNs> Adxl355<SPI, D> {
         self.last = None;
         self.repeats = 0;
         Ok(DeviceInfo { revision: id[3] })
+    }
+
+    /// After failed reads: when the part still reads as this driver set it
+    /// up (its IDs, FILTER, RANGE, and POWER_CTL measuring), nothing is
+    /// written and its FIFO, with the samples converted meanwhile, is kept;
+    /// otherwise (a brown-out puts it back in standby at its reset values)
+    /// it is set up again by [`Self::init`], whose reset empties the FIFO.
+    /// Returns whether it was reset.
+    pub fn recover(&mut self) -> Result<bool, SPI> {
+        let mut id = [0u8; 3];
+        self.read_registers(r::DEVID_AD, &mut id)?;
+        let mut filter = [0u8];
+        self.read_registers(r::FILTER, &mut filter)?;
+        let mut range = [0u8];
+        self.read_registers(r::RANGE, &mut range)?;
+        let mut power = [0u8];
+        self.read_registers(r::POWER_CTL, &mut power)?;
+        let intact = id == [r::DEVID_AD_VALUE, r::DEVID_MST_VALUE, r::PARTID_VALUE]
+            && filter[0] & 0x7F == self.config.odr.bits() & 0x7F
+            && range[0] & r::RANGE_MASK == self.config.range.bits()
+            && power[0] & 0x07 == 0;
+        if intact {
+            return Ok(false);
+        }
+        self.init().map(|_| true)
     }
 
     /// Reads STATUS.
@@ -481,7 +510,13 @@ impl<SPI: SpiDevice, D: DelayNs> Adxl355<SPI, D> {
             if remaining < 3 {
                 break;
             }
-            self.read_registers(r::FIFO_DATA, &mut window)?;
+            if let Err(e) = self.read_registers(r::FIFO_DATA, &mut window) {
+                if result.samples == 0 {
+                    return Err(e);
+                }
+                result.interrupted = true;
+                break;
+            }
             remaining -= 3;
             let mut shifted = false;
             loop {
@@ -511,7 +546,13 @@ impl<SPI: SpiDevice, D: DelayNs> Adxl355<SPI, D> {
                 }
                 let keep = 3 * pos as usize;
                 window.copy_within(keep..9, 0);
-                self.read_registers(r::FIFO_DATA, &mut window[9 - keep..])?;
+                if let Err(e) = self.read_registers(r::FIFO_DATA, &mut window[9 - keep..]) {
+                    if result.samples == 0 {
+                        return Err(e);
+                    }
+                    result.interrupted = true;
+                    break 'sets;
+                }
                 remaining -= pos;
                 result.skipped_entries = result.skipped_entries.saturating_add(pos);
                 shifted = true;
@@ -524,6 +565,41 @@ impl<SPI: SpiDevice, D: DelayNs> Adxl355<SPI, D> {
             result.samples += 1;
         }
         Ok(result)
+    }
+
+    /// Polls FIFO_ENTRIES as [`Self::read_fifo_waiting`] does, without
+    /// reading the FIFO: whether a whole set came within the polls.
+    pub fn wait_fifo(&mut self) -> Result<bool, SPI> {
+        let polls = self.config.ready_polls.max(1);
+        for i in 0..polls {
+            let mut entries = [0u8; 1];
+            self.read_registers(r::FIFO_ENTRIES, &mut entries)?;
+            if entries[0] >= 3 {
+                return Ok(true);
+            }
+            if i + 1 < polls {
+                self.delay.delay_ns(self.config.poll_interval_ns);
+            }
+        }
+        Ok(false)
+    }
+
+    /// [`Self::read_fifo`], waiting for data as [`Self::read_raw`] does:
+    /// FIFO_ENTRIES is polled up to [`Config::ready_polls`] times,
+    /// [`Config::poll_interval_ns`] apart, until a whole set is in
+    /// ([`Adxl355Error::NotReady`] if none comes), then the FIFO is read.
+    pub fn read_fifo_waiting(&mut self, out: &mut [RawSample]) -> Result<FifoRead, SPI> {
+        let polls = self.config.ready_polls.max(1);
+        for i in 0..polls {
+            let read = self.read_fifo(out)?;
+            if read.samples > 0 || read.corrupt || read.overrun {
+                return Ok(read);
+            }
+            if i + 1 < polls {
+                self.delay.delay_ns(self.config.poll_interval_ns);
+            }
+        }
+        Err(Adxl355Error::NotReady)
     }
 
     /// The data sheet's self test: at ±8 g (so that the largest allowed Z

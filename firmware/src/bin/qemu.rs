@@ -1,8 +1,9 @@
 //! The sensor board on QEMU's `mps2-an386` (Cortex-M4F), with a replayed
 //! ADXL355: reads a `railmon record` recording from the host (semihosting),
 //! serves it through `railmon_firmware::replay::spi::ReplaySpi` to the firmware's
-//! own ADXL355 driver (reset, IDs, configuration, self test, then one
-//! sample per data-ready), and runs the board's loop
+//! own ADXL355 driver (reset, IDs, configuration, self test, then the
+//! samples through the part's FIFO; with `--cost` converted at 1 kHz on the
+//! board's clock), and runs the board's loop
 //! (`railmon_firmware::board::run`) on the baked monitor design: the core
 //! monitor, telemetry frames (to `--frames FILE` on the host), the event log
 //! in (emulated) NOR flash, and the CMSDK watchdog, whose expiry fails the
@@ -37,7 +38,7 @@ mod board {
     use railmon_firmware::replay::args::ReplayArgs;
     use railmon_firmware::replay::ram_flash::RamFlash;
     use railmon_firmware::replay::recording::Recording;
-    use railmon_firmware::replay::spi::{NoDelay, ReplaySpi, ReplayStamps};
+    use railmon_firmware::replay::spi::{ClockDelay, ReplaySpi, ReplayStamps};
 
     railmon_firmware::fault_handlers!();
     railmon_firmware::watchdog_nmi!();
@@ -86,12 +87,19 @@ mod board {
         }
     }
 
-    /// Instructions per loop step.
+    /// The board's core clock, Hz: with `--cost` the replayed sensor
+    /// converts on a clock of the instructions run at one a cycle at this
+    /// rate (plus the driver's waits), as on the NUCLEO-F411RE.
+    const BOARD_HZ: u64 = 84_000_000;
+
+    /// Ticks of the loop's steps that brought samples.
     #[derive(Default)]
     struct Cost {
-        steps: u64,
+        samples: u64,
         total: u64,
         worst: u64,
+        /// Most samples one step took from the FIFO.
+        most_sets: u32,
     }
 
     fn fail(args: core::fmt::Arguments<'_>) -> ! {
@@ -146,8 +154,29 @@ mod board {
             Err(e) => fail(format_args!("{e}")),
         };
 
+        // With --cost, the board's clock: the instructions run (SysTick
+        // ticks under -icount, calibrated now) at BOARD_HZ, plus the waits
+        // the driver asked for, which cost no instructions here.
+        let waited_ns = core::cell::Cell::new(0u64);
+        // Board ns per tick, 16.16 fixed point (no float maths).
+        let ns_per_tick_q16 = if args.cost {
+            let t0 = ticks.now();
+            let insns = known_instructions(CALIBRATION_ITERATIONS);
+            let calib = (ticks.now() - t0).max(1);
+            (insns * 1_000_000_000 / BOARD_HZ) * 65_536 / calib
+        } else {
+            0
+        };
+        let clock_start = ticks.now();
+        let board_clock =
+            || (((ticks.now() - clock_start) * ns_per_tick_q16) >> 16) + waited_ns.get();
+        let replay = if args.cost {
+            replay.with_clock(&board_clock)
+        } else {
+            replay
+        };
         let config = board_config::sensor_config(header.mounting);
-        let mut driver = Adxl355::new(&replay, NoDelay, config);
+        let mut driver = Adxl355::new(&replay, ClockDelay(&waited_ns), config);
         if let Err(e) = driver.init() {
             fail(format_args!("ADXL355 init: {e}"));
         }
@@ -226,16 +255,19 @@ mod board {
         let mut boot_ticks = None;
         let mut cost = Cost::default();
         while !replay.finished() {
+            // Idle until data: not the loop's work.
+            sensor.wait_for_data();
             let t0 = ticks.now();
             let outcome = sensor.step(&mut reporter, &mut stamps, &mut watchdog, &mut emit);
             let dt = ticks.now() - t0;
-            if outcome == StepOutcome::Sample {
+            if let StepOutcome::Samples(n @ 1..) = outcome {
                 if boot_ticks.is_none() {
                     boot_ticks = Some(ticks.now() - boot_start - load_ticks);
                 }
-                cost.steps += 1;
+                cost.samples += u64::from(n);
                 cost.total += dt;
                 cost.worst = cost.worst.max(dt);
+                cost.most_sets = cost.most_sets.max(n);
             }
         }
         reporter.emit_status(&mut emit);
@@ -277,6 +309,12 @@ mod board {
         }
         if args.cost {
             report_cost(&ticks, &cost, boot_ticks.unwrap_or(0));
+            line(format_args!(
+                "cost fifo_most_sets={} samples_lost={} fifo_overruns={}",
+                cost.most_sets,
+                replay.stats().lost,
+                stats.overruns
+            ));
         }
         let telemetry_ok = sent.frames_dropped == 0;
         if !telemetry_ok || log_errors > 0 {
@@ -327,13 +365,13 @@ mod board {
         let calib = ticks.now() - t0;
         // Instructions per tick, as a ratio of integers (no float maths).
         let to_insns = |t: u64| t.saturating_sub(empty) * insns / calib.max(1);
-        let avg = cost.total.checked_div(cost.steps).map_or(0, to_insns);
+        let avg = cost.total.checked_div(cost.samples).map_or(0, to_insns);
         line(format_args!(
             "cost calibration_ticks={calib} calibration_instructions={insns} timer_overhead_ticks={empty}"
         ));
         line(format_args!(
-            "cost samples={} instructions_per_sample_avg={avg} instructions_per_sample_worst={}",
-            cost.steps,
+            "cost samples={} instructions_per_sample_avg={avg} instructions_per_step_worst={}",
+            cost.samples,
             to_insns(cost.worst),
         ));
         line(format_args!(

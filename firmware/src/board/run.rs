@@ -7,11 +7,15 @@
 //!   its position with each status. The host's `railmon replay` drives the
 //!   very same type, so the firmware and the host emit the same frames from
 //!   the same samples.
-//! - [`SensorLoop`]: one step of the board: read the ADXL355 through its
-//!   driver, stamp the sample with time and speed, hand it to the reporter,
-//!   feed the watchdog. A bus error, a data timeout or a frame that cannot
+//! - [`SensorLoop`]: one step of the board: read what the ADXL355's FIFO
+//!   holds through its driver (up to its 32 sets: a step that takes longer
+//!   than a sample period loses nothing while the FIFO has room), stamp each
+//!   sample with time and speed, hand them to the reporter in order, feed
+//!   the watchdog. A FIFO overrun (samples lost) is a `missing_samples`
+//!   sensor fault. A bus error, a data timeout or a frame that cannot
 //!   be a reading becomes a `sensor_fault` event (once per outage), then
-//!   bounded retries and a re-initialisation of the sensor; nothing in a
+//!   bounded retries and a recovery of the sensor (set up again when it lost
+//!   its set-up, [`Adxl355::recover`]); nothing in a
 //!   step panics, and every step ends by feeding the watchdog.
 //!
 //! What the driver reads becomes a [`Sample`] through [`sample_of`], which
@@ -31,7 +35,8 @@ use crate::board::line::BoardLine;
 /// Samples between two status frames (1 s at the board's 1 kHz).
 pub const STATUS_EVERY_SAMPLES: u32 = 1000;
 
-/// Consecutive failed reads after which the sensor is re-initialised (and
+/// Consecutive failed reads after which the sensor is recovered (set up
+/// again by [`Adxl355::recover`] if it lost its set-up; and
 /// again after as many more while it keeps failing). At 1 kHz, 3 reads is
 /// 3 ms: long enough to ride over one disturbed transaction, short enough
 /// that a sensor that lost its configuration (a brown-out resets the
@@ -51,9 +56,14 @@ pub struct Stamp {
 /// Where a board's samples get their time and speed: a timer and the
 /// speed input on hardware, the recording's own stamps in a replay.
 pub trait StampSource {
-    /// The stamp of the sample the driver has just read.
-    fn stamp(&mut self) -> Stamp;
+    /// The stamp of a sample the driver has just read from the FIFO: `age`
+    /// is how many samples newer than it the same read brought (0: the
+    /// newest, converted about now).
+    fn stamp(&mut self, age: u32) -> Stamp;
 }
+
+/// Sets the loop reads from the FIFO in one step at most: all it holds.
+pub const FIFO_SETS: usize = 32;
 
 /// The board's watchdog: the loop feeds it once per step.
 pub trait Watchdog {
@@ -253,8 +263,9 @@ fn location(locator: &Locator<'_>, distance_m: f64) -> Location {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub enum StepOutcome {
-    /// A sample went to the monitor.
-    Sample,
+    /// This many samples went to the monitor (at least one, unless the
+    /// read found the FIFO overrun or out of step and nothing whole in it).
+    Samples(u32),
     /// The read failed (`kind`); `reinitialised` when the sensor was set up
     /// again in this step, `Some(false)` when that failed too.
     Failed {
@@ -268,6 +279,11 @@ pub enum StepOutcome {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct LoopStats {
     pub samples: u32,
+    /// Reads that found the FIFO overrun: samples were lost before them.
+    pub overruns: u32,
+    /// Reads whose axis markers were out of step (the rest of that read
+    /// thrown away).
+    pub corrupt_reads: u32,
     pub bus_errors: u32,
     pub timeouts: u32,
     pub invalid_frames: u32,
@@ -302,11 +318,23 @@ impl<SPI: SpiDevice, D: DelayNs> SensorLoop<SPI, D> {
         &self.driver
     }
 
-    /// Reads one sample (waiting for data as the driver's configuration
-    /// says), pushes it, and feeds `watchdog`. A saturated reading is a
-    /// sample like any other (flagged); a failed read is counted, reported
-    /// as the outage's first `sensor_fault` and retried by the next step,
-    /// with a re-initialisation every [`RETRIES_BEFORE_REINIT`] failures.
+    /// Waits, as the driver's configuration says, until the FIFO holds a
+    /// whole set: whether it does (a bus error counts as no). Optional: a
+    /// step waits by itself. A loop that measures its work calls it first,
+    /// so that the idle polling is not counted as work (a board with the
+    /// data-ready pin wired would sleep there).
+    pub fn wait_for_data(&mut self) -> bool {
+        self.driver.wait_fifo().unwrap_or(false)
+    }
+
+    /// Reads what the FIFO holds (waiting for data as the driver's
+    /// configuration says), pushes it, and feeds `watchdog`. A saturated
+    /// reading is a sample like any other (flagged); an overrun FIFO is
+    /// reported as `missing_samples` (the monitor bridges the gap in the
+    /// samples' times), a read out of step as a `bus_error`; a failed read is
+    /// counted, reported as the outage's first `sensor_fault` and retried by
+    /// the next step, with a re-initialisation every
+    /// [`RETRIES_BEFORE_REINIT`] failures.
     pub fn step(
         &mut self,
         reporter: &mut Reporter<'_>,
@@ -314,21 +342,37 @@ impl<SPI: SpiDevice, D: DelayNs> SensorLoop<SPI, D> {
         watchdog: &mut impl Watchdog,
         emit: &mut impl FnMut(&FrameBody),
     ) -> StepOutcome {
-        let read = match self.driver.read_raw() {
-            Ok(raw) => Ok(raw),
-            // Full scale is data, not a fault of the bus: the monitor's
-            // sensor health raises `saturation` from the flag.
-            Err(Adxl355Error::Saturated { sample, .. }) => Ok(sample),
-            Err(Adxl355Error::Stuck { sample, .. }) => Ok(sample),
-            Err(e) => Err(e),
-        };
-        let outcome = match read {
-            Ok(raw) => {
+        let mut sets = [RawSample::default(); FIFO_SETS];
+        let outcome = match self.driver.read_fifo_waiting(&mut sets) {
+            Ok(read) => {
+                let in_outage = self.failures > 0;
                 self.failures = 0;
-                let sample = sample_of(&raw, self.driver.config(), stamps.stamp());
-                reporter.push(&sample, emit);
-                self.stats.samples = self.stats.samples.saturating_add(1);
-                StepOutcome::Sample
+                if read.interrupted {
+                    // The outage starts after these samples; the next
+                    // step's failure is its second read.
+                    self.stats.bus_errors = self.stats.bus_errors.saturating_add(1);
+                    if !in_outage {
+                        self.stats.outages = self.stats.outages.saturating_add(1);
+                        reporter.driver_fault(SensorFaultKind::BusError, emit);
+                    }
+                    self.failures = 1;
+                }
+                if read.overrun {
+                    self.stats.overruns = self.stats.overruns.saturating_add(1);
+                    reporter.driver_fault(SensorFaultKind::MissingSamples, emit);
+                }
+                if read.corrupt {
+                    self.stats.corrupt_reads = self.stats.corrupt_reads.saturating_add(1);
+                    reporter.driver_fault(SensorFaultKind::BusError, emit);
+                }
+                let n = read.samples.min(FIFO_SETS);
+                for (k, raw) in sets.iter().take(n).enumerate() {
+                    let age = (n - 1 - k) as u32;
+                    let sample = sample_of(raw, self.driver.config(), stamps.stamp(age));
+                    reporter.push(&sample, emit);
+                }
+                self.stats.samples = self.stats.samples.saturating_add(n as u32);
+                StepOutcome::Samples(n as u32)
             }
             Err(e) => self.failed(&e, reporter, emit),
         };
@@ -363,7 +407,9 @@ impl<SPI: SpiDevice, D: DelayNs> SensorLoop<SPI, D> {
         self.failures = self.failures.saturating_add(1);
         let mut reinitialised = None;
         if self.failures.is_multiple_of(RETRIES_BEFORE_REINIT) {
-            let ok = self.driver.init().is_ok();
+            // Set up again only if the part lost its set-up: a reset would
+            // empty its FIFO of the samples converted during the outage.
+            let ok = self.driver.recover().is_ok();
             self.stats.reinits = self.stats.reinits.saturating_add(1);
             if !ok {
                 self.stats.reinit_failures = self.stats.reinit_failures.saturating_add(1);

@@ -11,7 +11,8 @@
 //! - `--line FILE`: the board's line (`board::line`), to place its events;
 //! - `--fault`: a replay fault ([`Fault`]): `bus@R+T` (T transactions fail
 //!   from record R), `stuck@R+N`, `saturation@R+N`, `missing@R+N` (N records);
-//! - `--cost`: measure instructions per sample (run QEMU with `-icount`).
+//! - `--cost`: measure instructions per sample, with the sensor converting
+//!   at its data rate on the board's clock (run QEMU with `-icount`).
 
 use heapless::Vec;
 

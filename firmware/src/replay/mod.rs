@@ -3,6 +3,7 @@
 //! binary's arguments, and a RAM-backed flash for the event log.
 
 pub mod args;
+pub mod fifo;
 pub mod ram_flash;
 pub mod recording;
 pub mod spi;

@@ -23,10 +23,20 @@
 //!   that plus the data sheet's typical self-test response (X and Y +0.3 g,
 //!   Z +1.5 g), enough for the driver's self test to pass.
 //!
-//! Not emulated: the FIFO (FIFO_ENTRIES reads 0), interrupts, offsets,
-//! activity detection, the temperature (a constant 25 °C), the data rate
-//! (one record per read, whatever FILTER says; [`ReplaySpi::matches_recording`]
-//! tells whether the configuration is the recording's).
+//! - the FIFO ([`super::fifo`]), once the driver reads FIFO_ENTRIES or
+//!   FIFO_DATA in playback: records are converted into it, with the faults
+//!   below applied, and each set read is a record served. With a board
+//!   clock ([`ReplaySpi::with_clock`]) record `i` is converted when the
+//!   clock passes `i` sample periods after [`ReplaySpi::start`], so that a
+//!   loop slower than the data loses the oldest sets, counted
+//!   ([`ReplayStats::lost`]) and flagged as FIFO_OVR, as the part does;
+//!   without one a record is converted whenever the FIFO is found empty
+//!   (the loop is never late).
+//!
+//! Not emulated: interrupts, offsets, activity detection, the temperature
+//! (a constant 25 °C), the data rate of the data registers (one record per
+//! read, whatever FILTER says; [`ReplaySpi::matches_recording`] tells
+//! whether the configuration is the recording's).
 //!
 //! # Faults ([`Fault`]), by record index, in playback, each at most once per pass
 //! - [`Fault::BusError`]: once the replay reaches a record, the next
@@ -50,6 +60,7 @@ use embedded_hal::spi::{self, ErrorKind, ErrorType, Operation, SpiDevice};
 
 use crate::adxl355::regs as r;
 use crate::adxl355::{Range, RawSample, RAW_MAX, RAW_MIN};
+use crate::replay::fifo::{self, Fifo};
 use crate::replay::recording::{encode_frame, sensor_codes, Record, Recording};
 
 /// The most faults one replay takes.
@@ -193,6 +204,9 @@ pub struct ReplayStats {
     pub served: u32,
     /// Records skipped by [`Fault::Missing`].
     pub skipped: u32,
+    /// Records converted into a full FIFO: its oldest set was lost for
+    /// each (samples the loop never saw).
+    pub lost: u32,
 }
 
 /// The replayed ADXL355.
@@ -211,6 +225,15 @@ pub struct ReplaySpi<'a> {
     /// Transactions still to fail.
     failing: Cell<u32>,
     stats: Cell<ReplayStats>,
+    fifo: Fifo,
+    /// The driver reads the FIFO: records go into it.
+    fifo_used: Cell<bool>,
+    /// The board's time, ns, and its value at [`ReplaySpi::start`].
+    clock: Option<&'a dyn Fn() -> u64>,
+    start_ns: Cell<u64>,
+    /// The last records served, newest at `served_count - 1` (mod its length).
+    served: [Cell<u32>; fifo::SETS],
+    served_count: Cell<u32>,
 }
 
 /// Register values after a reset (data sheet, register map "Reset" column).
@@ -243,7 +266,20 @@ impl<'a> ReplaySpi<'a> {
             fired: Cell::new(0),
             failing: Cell::new(0),
             stats: Cell::new(ReplayStats::default()),
+            fifo: Fifo::default(),
+            fifo_used: Cell::new(false),
+            clock: None,
+            start_ns: Cell::new(0),
+            served: core::array::from_fn(|_| Cell::new(0)),
+            served_count: Cell::new(0),
         }
+    }
+
+    /// Converts records into the FIFO at the recording's data rate on
+    /// `clock`, the board's time in ns (see the [module docs](self)).
+    pub fn with_clock(mut self, clock: &'a dyn Fn() -> u64) -> Self {
+        self.clock = Some(clock);
+        self
     }
 
     /// The same with `faults` injected.
@@ -282,7 +318,18 @@ impl<'a> ReplaySpi<'a> {
 
     /// Whether every record has been served or skipped.
     pub fn finished(&self) -> bool {
-        self.cursor.get() >= self.recording.len()
+        self.cursor.get() >= self.recording.len() && self.fifo.is_empty()
+    }
+
+    /// The record served `age` samples before the last one (0: the last),
+    /// while it is among the last [`fifo::SETS`].
+    pub fn served_before_last(&self, age: u32) -> Option<Record> {
+        let count = self.served_count.get();
+        if age >= count || age as usize >= fifo::SETS {
+            return None;
+        }
+        let slot = (count - 1 - age) as usize % fifo::SETS;
+        self.recording.get(self.served[slot].get())
     }
 
     /// Counts so far.
@@ -299,6 +346,10 @@ impl<'a> ReplaySpi<'a> {
         self.last.set(None);
         self.fired.set(0);
         self.failing.set(0);
+        self.fifo.clear();
+        self.fifo_used.set(false);
+        self.served_count.set(0);
+        self.start_ns.set(self.clock.map_or(0, |now| now()));
     }
 
     /// Whether FILTER (data rate, high-pass off) and RANGE hold the
@@ -316,6 +367,8 @@ impl<'a> ReplaySpi<'a> {
         stats.transactions = stats.transactions.saturating_add(1);
         self.stats.set(stats);
         self.arm_bus_faults();
+        // The part converts whatever the bus does.
+        self.convert();
         if self.failing.get() > 0 {
             self.failing.set(self.failing.get() - 1);
             let mut stats = self.stats.get();
@@ -329,6 +382,8 @@ impl<'a> ReplaySpi<'a> {
             address: 0,
             read_data: false,
             frame: None,
+            entry: [0; 3],
+            entry_byte: 0,
         };
         for op in operations.iter_mut() {
             match op {
@@ -370,6 +425,57 @@ impl<'a> ReplaySpi<'a> {
                 }
             }
         }
+    }
+
+    /// Converts the records that are due into the FIFO (see the
+    /// [module docs](self)).
+    fn convert(&self) {
+        if !self.fifo_used.get() || !self.playing() {
+            return;
+        }
+        let len = self.recording.len();
+        let due = match self.clock {
+            Some(now) => {
+                let period = u64::from(self.recording.header().odr.period_ns()).max(1);
+                let elapsed = now().saturating_sub(self.start_ns.get());
+                (elapsed / period).saturating_add(1).min(u64::from(len)) as u32
+            }
+            None if self.fifo.is_empty() => self.cursor.get().saturating_add(1).min(len),
+            None => return,
+        };
+        while self.cursor.get() < due {
+            self.skip_missing();
+            let c = self.cursor.get();
+            if c >= due {
+                break;
+            }
+            if !self.fifo.push(self.data_frame(), c) {
+                let mut stats = self.stats.get();
+                stats.lost = stats.lost.saturating_add(1);
+                self.stats.set(stats);
+            }
+            self.cursor.set(c + 1);
+        }
+    }
+
+    /// `record` was read: by a data-register burst or as a FIFO set.
+    fn serve(&self, record: u32) {
+        self.last.set(Some(record));
+        let count = self.served_count.get();
+        self.served[count as usize % fifo::SETS].set(record);
+        self.served_count.set(count.wrapping_add(1));
+        let mut stats = self.stats.get();
+        stats.served = stats.served.saturating_add(1);
+        self.stats.set(stats);
+    }
+
+    /// The next FIFO entry (see [`Fifo::pop_entry`]).
+    fn fifo_entry(&self) -> [u8; 3] {
+        let (entry, done) = self.fifo.pop_entry();
+        if let Some(record) = done {
+            self.serve(record);
+        }
+        entry
     }
 
     fn measuring(&self) -> bool {
@@ -500,15 +606,22 @@ impl<'a> ReplaySpi<'a> {
             return;
         }
         let c = self.cursor.get();
-        self.last.set(Some(c));
         self.cursor.set(c.saturating_add(1));
-        let mut stats = self.stats.get();
-        stats.served = stats.served.saturating_add(1);
-        self.stats.set(stats);
+        self.serve(c);
     }
 
     fn read_register(&self, address: u8, frame: &mut Option<[u8; 9]>) -> u8 {
         match address {
+            r::STATUS if self.fifo_used.get() => {
+                let mut s = 0;
+                if !self.fifo.is_empty() {
+                    s |= r::STATUS_DATA_RDY;
+                }
+                if self.fifo.take_overrun() {
+                    s |= r::STATUS_FIFO_OVR;
+                }
+                s
+            }
             r::STATUS => {
                 let mut s = 0;
                 if self.data_ready() {
@@ -516,13 +629,16 @@ impl<'a> ReplaySpi<'a> {
                 }
                 s
             }
-            r::FIFO_ENTRIES => 0,
+            r::FIFO_ENTRIES => {
+                if self.playing() {
+                    self.fifo_used.set(true);
+                }
+                self.fifo.entries()
+            }
             r::XDATA3..=0x10 => {
                 let f = frame.get_or_insert_with(|| self.data_frame());
                 f[(address - r::XDATA3) as usize]
             }
-            // Reading FIFO_DATA with an empty FIFO: the empty marker.
-            r::FIFO_DATA => r::FIFO_EMPTY_MARKER,
             a => self.regs.get().get(a as usize).copied().unwrap_or(0),
         }
     }
@@ -531,6 +647,7 @@ impl<'a> ReplaySpi<'a> {
         if address == r::RESET {
             if value == r::RESET_CODE {
                 self.regs.set(reset_registers());
+                self.fifo.clear();
             }
             return;
         }
@@ -562,6 +679,9 @@ struct Transaction<'r, 'a> {
     /// The data frame, fixed at the first data-register byte of the
     /// transaction (one conversion per burst, as the part does).
     frame: Option<[u8; 9]>,
+    /// The FIFO entry being read, and its next byte.
+    entry: [u8; 3],
+    entry_byte: u8,
 }
 
 impl Transaction<'_, '_> {
@@ -578,6 +698,18 @@ impl Transaction<'_, '_> {
             self.address = address.wrapping_add(1) & 0x7F;
         }
         if command & 1 == 1 {
+            if address == r::FIFO_DATA {
+                // Every three bytes pop an entry.
+                if self.entry_byte == 0 {
+                    if self.replay.playing() {
+                        self.replay.fifo_used.set(true);
+                    }
+                    self.entry = self.replay.fifo_entry();
+                }
+                let b = self.entry[usize::from(self.entry_byte)];
+                self.entry_byte = (self.entry_byte + 1) % 3;
+                return b;
+            }
             if (r::XDATA3..=0x10).contains(&address) {
                 self.read_data = true;
             }
@@ -614,10 +746,10 @@ impl SpiDevice for &ReplaySpi<'_> {
 pub struct ReplayStamps<'r, 'a>(pub &'r ReplaySpi<'a>);
 
 impl crate::board::run::StampSource for ReplayStamps<'_, '_> {
-    fn stamp(&mut self) -> crate::board::run::Stamp {
+    fn stamp(&mut self, age: u32) -> crate::board::run::Stamp {
         // Asked only after a read the replay served.
         self.0
-            .last_served()
+            .served_before_last(age)
             .map_or(crate::board::run::Stamp::default(), |r| {
                 crate::board::run::Stamp {
                     time_s: r.time_s,
@@ -625,6 +757,18 @@ impl crate::board::run::StampSource for ReplayStamps<'_, '_> {
                     speed_unknown: r.speed_unknown,
                 }
             })
+    }
+}
+
+/// The driver's delay on a clocked replay ([`ReplaySpi::with_clock`]): each
+/// wait is added to the board's time kept in the cell, at no cost in
+/// instructions.
+#[derive(Clone, Copy, Debug)]
+pub struct ClockDelay<'c>(pub &'c Cell<u64>);
+
+impl embedded_hal::delay::DelayNs for ClockDelay<'_> {
+    fn delay_ns(&mut self, ns: u32) {
+        self.0.set(self.0.get().saturating_add(u64::from(ns)));
     }
 }
 

@@ -17,10 +17,14 @@
 //!   QEMU with `-icount` (instructions drive the virtual clock, so counts
 //!   repeat exactly whatever the host is doing), timing every loop step
 //!   with SysTick, which it calibrates against a loop of known length in
-//!   the same run. A step is the whole loop for one sample at 1 kHz: the
-//!   driver's SPI reads (here served by the replayed part, whose emulation
-//!   is counted too), the monitor, telemetry, the event log and the
-//!   watchdog. Run three times: clean, with injected sensor faults (bus
+//!   the same run. A step is one pass of the loop: the driver's FIFO read
+//!   (here served by the replayed part, whose emulation is counted too),
+//!   the monitor, telemetry and the event log for every sample it brought,
+//!   and the watchdog; the average is per sample. The replayed sensor
+//!   converts at its 1 kHz on the board's clock (the instructions run, at
+//!   84 MHz and one a cycle, plus the driver's waits), so a step longer than
+//!   a sample period leaves samples in the FIFO for the next, and one longer
+//!   than the FIFO's 32 loses them: counted, budget 0. Run three times: clean, with injected sensor faults (bus
 //!   errors with re-initialisation, stuck, saturated and missing data), and
 //!   on a line (22 stations: every event placed, a position with every
 //!   status).
@@ -109,7 +113,12 @@ fn figure(figures: &[(String, u64)], key: &str) -> Result<u64, String> {
 struct Counts {
     samples: u64,
     avg: u64,
+    /// The longest step (a FIFO read and the samples it brought).
     worst: u64,
+    /// Most samples one step took from the FIFO.
+    most_sets: u64,
+    /// Samples the sensor converted that the loop never read (FIFO overrun).
+    lost: u64,
     boot: u64,
     stack: u64,
 }
@@ -150,7 +159,9 @@ fn measure(elf: &Path, more: &[String]) -> Result<Counts, String> {
     Ok(Counts {
         samples: figure(&f, "samples")?,
         avg: figure(&f, "instructions_per_sample_avg")?,
-        worst: figure(&f, "instructions_per_sample_worst")?,
+        worst: figure(&f, "instructions_per_step_worst")?,
+        most_sets: figure(&f, "fifo_most_sets")?,
+        lost: figure(&f, "samples_lost")?,
         boot: figure(&f, "boot_instructions")?,
         stack: figure(&f, "stack_bytes")?,
     })
@@ -180,6 +191,7 @@ fn report(json: bool) -> Result<bool, String> {
     let stack = clean.stack.max(faulty.stack).max(placed.stack);
     let ram = s.ram_static + stack;
     let avg = clean.avg.max(faulty.avg).max(placed.avg);
+    let lost = clean.lost + faulty.lost + placed.lost;
     let checks = [
         (
             "instructions per sample, average",
@@ -192,6 +204,7 @@ fn report(json: bool) -> Result<bool, String> {
             BUDGET_FLASH,
         ),
         ("RAM (static + stack), bytes", ram, BUDGET_RAM),
+        ("samples lost", lost, 0),
     ];
     let ok = checks.iter().all(|&(_, v, b)| v <= b);
     if json {
@@ -203,14 +216,14 @@ fn report(json: bool) -> Result<bool, String> {
             "stack_high_water_bytes": stack,
             "ram_bytes": ram,
             "clean": {"samples": clean.samples, "instructions_per_sample_avg": clean.avg,
-                      "instructions_per_sample_worst": clean.worst, "boot_instructions": clean.boot},
+                      "instructions_per_step_worst": clean.worst, "fifo_most_sets": clean.most_sets, "samples_lost": clean.lost, "boot_instructions": clean.boot},
             "faults": {"samples": faulty.samples, "instructions_per_sample_avg": faulty.avg,
-                       "instructions_per_sample_worst": faulty.worst, "boot_instructions": faulty.boot,
+                       "instructions_per_step_worst": faulty.worst, "fifo_most_sets": faulty.most_sets, "samples_lost": faulty.lost, "boot_instructions": faulty.boot,
                        "injected": FAULTS},
             "on_a_line": {"samples": placed.samples, "instructions_per_sample_avg": placed.avg,
-                          "instructions_per_sample_worst": placed.worst, "boot_instructions": placed.boot},
+                          "instructions_per_step_worst": placed.worst, "fifo_most_sets": placed.most_sets, "samples_lost": placed.lost, "boot_instructions": placed.boot},
             "budgets": {"instructions_per_sample_avg": BUDGET_INSTRUCTIONS_AVG,
-                        "flash_bytes": BUDGET_FLASH, "ram_bytes": BUDGET_RAM},
+                        "flash_bytes": BUDGET_FLASH, "ram_bytes": BUDGET_RAM, "samples_lost": 0},
             "within_budget": ok,
         });
         println!("{doc:#}");
@@ -236,7 +249,13 @@ fn report(json: bool) -> Result<bool, String> {
             |c| c.avg,
             &BUDGET_INSTRUCTIONS_AVG.to_string(),
         );
-        row("instructions per sample, worst", |c| c.worst, "");
+        row("instructions in one step, worst", |c| c.worst, "");
+        row(
+            "samples in one step (FIFO sets), most",
+            |c| c.most_sets,
+            "32",
+        );
+        row("samples lost (FIFO overrun)", |c| c.lost, "0");
         row("boot to first sample, instructions", |c| c.boot, "");
         row("stack high-water, bytes", |c| c.stack, "");
         println!("| static RAM, bytes | {} | | | |", s.ram_static);

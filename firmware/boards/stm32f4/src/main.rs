@@ -15,12 +15,12 @@
 //! than resetting in a loop).
 //!
 //! The loop is the firmware library's (`board_loop`, the same code the QEMU
-//! board and the host's `railmon replay` run): read a sample at the
-//! sensor's 1 kHz (DATA_RDY polled), push it to the core monitor on the
+//! board and the host's `railmon replay` run): read what the sensor's FIFO
+//! holds (1 kHz data, up to 32 samples a step), push it to the core monitor on the
 //! design baked at build time, send every event and a status each second
 //! as telemetry frames, append every event to the flash log, log it over
 //! defmt (RTT), feed the watchdog. A sensor error becomes a `sensor_fault`
-//! event and retries with re-initialisation. No path in the loop panics;
+//! event and retries with recovery (set up again if it lost its set-up). No path in the loop panics;
 //! a panic anywhere stops feeding the watchdog, which resets the chip.
 //!
 //! Timing: each sample is stamped 1 ms after the previous one (the
@@ -168,9 +168,10 @@ mod board {
     }
 
     impl<R> StampSource for BoardStamps<R> {
-        fn stamp(&mut self) -> Stamp {
+        fn stamp(&mut self, age: u32) -> Stamp {
             let period = 1.0 / f64::from(ODR.hz());
-            let now = self.clock.now_s();
+            // Converted `age` periods before the newest sample of this read.
+            let now = self.clock.now_s() - f64::from(age) * period;
             let time_s = match self.last_s {
                 Some(last) if (now - (last + period)).abs() <= 0.5 * period => last + period,
                 _ => now,
