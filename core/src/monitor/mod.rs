@@ -110,9 +110,17 @@ use train_accel::TrainAcceleration;
 
 /// Events the queue holds before the oldest is dropped.
 pub const EVENT_CAPACITY: usize = 64;
-/// Longest run of missing samples bridged by prediction; a longer gap resets
-/// the estimator.
+/// Longest run of missing samples bridged; a longer gap resets the
+/// estimator.
 pub const MAX_FILL_SAMPLES: u32 = 2000;
+/// Missing samples of one gap bridged by prediction; the rest of a longer
+/// gap only counts its time ([`Monitor::push`]'s `skip_blind`). It bounds
+/// the work of the push that ends a gap (about 3 500 instructions a
+/// predicted sample on the board's Cortex-M4F, so 0.5 s of gap is 21 ms at
+/// 84 MHz), which the board must do before its sensor's 32-sample FIFO
+/// overflows; any gap over [`BLIND_RESTART_S`] ends in a restart of the
+/// observer, which drops the prediction.
+pub const MAX_PREDICTED_FILL_SAMPLES: u32 = 500;
 /// Target observer rate, Hz.
 pub const OBSERVER_RATE_HZ: f64 = 250.0;
 /// Mean normalised innovation squared (over about a second) above which the
@@ -190,7 +198,8 @@ pub struct Counters {
     pub predicted_only: u32,
     pub resets: u32,
     pub events_dropped: u32,
-    /// Samples inserted as missing to bridge time gaps.
+    /// Samples of time gaps bridged (predicted through as missing, or past
+    /// [`MAX_PREDICTED_FILL_SAMPLES`] only counted).
     pub filled: u32,
 }
 
@@ -257,7 +266,7 @@ impl Block {
 /// The monitor. Fixed size, no allocation; `push` has a bounded cost (the
 /// observer and one step of the spectral comparison at most every
 /// [`MonitorDesign::decimation`] samples, apart from gap bridging, bounded
-/// by [`MAX_FILL_SAMPLES`]).
+/// by [`MAX_PREDICTED_FILL_SAMPLES`]).
 pub struct Monitor<'d> {
     design: &'d MonitorDesign,
     health: SensorHealth,
@@ -499,12 +508,17 @@ impl<'d> Monitor<'d> {
                 if missing > f64::from(MAX_FILL_SAMPLES) {
                     self.reset(t, ResetReason::SensorFault);
                 } else if missing >= 1.0 {
-                    for k in 0..missing as u32 {
+                    let missing = missing as u32;
+                    let predicted = missing.min(MAX_PREDICTED_FILL_SAMPLES);
+                    let v = speed_used.unwrap_or(f32::NAN);
+                    for k in 0..predicted {
                         let tk = last + f64::from(k + 1) * period;
-                        let v = speed_used.unwrap_or(f32::NAN);
                         estimated |= self.accumulate(tk, None, v);
-                        self.counters.filled = self.counters.filled.saturating_add(1);
                     }
+                    if missing > predicted {
+                        self.skip_blind(missing - predicted);
+                    }
+                    self.counters.filled = self.counters.filled.saturating_add(missing);
                 }
             }
             Some(_) => {
@@ -598,6 +612,21 @@ impl<'d> Monitor<'d> {
         self.observer_step(te, se, y, tilted, speed)
     }
 
+    /// The rest of a gap past [`MAX_PREDICTED_FILL_SAMPLES`], `samples`
+    /// long, not predicted: the observer is blind for that long and
+    /// restarts when data return ([`BLIND_RESTART_S`]), which drops its
+    /// prediction, so this only keeps the time the blind stretch took: its
+    /// steps count as blind, the suspension comparison's leak ages, and the
+    /// block in progress is dropped (it holds no measurement).
+    fn skip_blind(&mut self, samples: u32) {
+        let steps = samples / self.design.decimation.max(1);
+        self.blind_steps = self.blind_steps.saturating_add(steps);
+        self.counters.predicted_only = self.counters.predicted_only.saturating_add(steps);
+        self.block = Block::default();
+        let rate = self.design.config.sample_rate_hz;
+        self.suspension.elapse((f64::from(samples) / rate) as f32);
+    }
+
     /// The forward axis's bias the tilt fit takes off, m/s² (telemetry:
     /// once measured, the part's own offset).
     ///
@@ -678,10 +707,15 @@ impl<'d> Monitor<'d> {
         // NaN (unknown) speed stops the observer too.
         if speed.is_nan() || speed < c.min_speed_m_s {
             // (The tilt's pooled leak ages at a stop too, and the track
-            // analysis' distance follows the train.)
+            // analysis' distance follows the train. An unknown speed, past
+            // SPEED_HOLD_S, moves the monitor's odometry no more, nor the
+            // analysis': one odometry for every event, whose blind run the
+            // line's locator bridges. Taken as unknown, the analysis would
+            // bridge the outage by the trapezoid of the speeds at its ends.)
             self.suspension
                 .elapse((1.0 / self.design.observer_rate_hz) as f32);
-            self.track.advance(t, speed);
+            self.track
+                .advance(t, if speed.is_nan() { 0.0 } else { speed });
             if self.running {
                 self.running = false;
                 self.reset(t, ResetReason::SpeedRange);
@@ -965,6 +999,114 @@ impl<'d> Monitor<'d> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A gap of 1.9 s: bridged (no estimator reset for a sensor fault), its
+    /// first [`MAX_PREDICTED_FILL_SAMPLES`] predicted and the rest only
+    /// counted, so that the push ending it runs a bounded number of observer
+    /// steps; the observer restarts blind and estimates again after it.
+    #[test]
+    fn a_long_gap_is_bridged_with_bounded_work() {
+        use crate::messages::sample::{Sample, Validity};
+        let config = MonitorConfig::new(crate::vehicle::presets::AALRT.params, 1000.0);
+        let design = MonitorDesign::new(&config).unwrap();
+        let mut monitor = Monitor::new(&design).unwrap();
+        let mut seed = 1u32;
+        let mut sample = |k: u32| {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let noise = (seed >> 8) as f32 / (1 << 24) as f32 * 2e-3 - 1e-3;
+            Sample {
+                time_s: f64::from(k) * 1e-3,
+                accel_m_s2: [noise, -noise, 9.80665 + noise],
+                speed_m_s: 40.0 / 3.6,
+                validity: Validity::OK,
+            }
+        };
+        let mut reasons = heapless::Vec::<ResetReason, 16>::new();
+        let drain = |m: &mut Monitor<'_>, reasons: &mut heapless::Vec<ResetReason, 16>| {
+            while let Some(e) = m.pop_event() {
+                if let EventKind::FilterReset { reason } = e.kind {
+                    reasons.push(reason).expect("a few resets");
+                }
+            }
+        };
+        for k in 0..5000 {
+            monitor.push(&sample(k));
+        }
+        drain(&mut monitor, &mut reasons);
+        let gap = 1900;
+        let before = monitor.counters();
+        monitor.push(&sample(5000 + gap));
+        let after = monitor.counters();
+        drain(&mut monitor, &mut reasons);
+        assert_eq!(after.filled - before.filled, gap);
+        let steps = after.observer_steps - before.observer_steps;
+        let bound = MAX_PREDICTED_FILL_SAMPLES / design.decimation + 2;
+        assert!(
+            steps <= bound,
+            "{steps} observer steps in one push (at most {bound})"
+        );
+        for k in 5001 + gap..9000 + gap {
+            monitor.push(&sample(k));
+        }
+        drain(&mut monitor, &mut reasons);
+        assert!(
+            !reasons.contains(&ResetReason::SensorFault),
+            "bridged, not reset: {reasons:?}"
+        );
+        assert!(reasons.contains(&ResetReason::Blind), "{reasons:?}");
+        let e = monitor.estimate();
+        assert!(e.time_s > 8.8 && e.settled, "estimating again: {e:?}");
+    }
+
+    /// A 20 s outage of the speed signal: the monitor's odometry stops
+    /// after [`SPEED_HOLD_S`], and so does the track analysis' (one odometry
+    /// for every event): no section is placed beyond the distance the
+    /// monitor has run. Taking the outage as unknown, the analysis bridged
+    /// it by the trapezoid of the speeds at its two ends, 200 m ahead.
+    #[test]
+    fn track_sections_keep_the_monitors_odometry_through_a_speed_outage() {
+        use crate::messages::sample::{Sample, Validity};
+        let config = MonitorConfig::new(crate::vehicle::presets::AALRT.params, 1000.0);
+        let design = MonitorDesign::new(&config).unwrap();
+        let mut monitor = Monitor::new(&design).unwrap();
+        let (mut seed, speed) = (7u32, 40.0 / 3.6);
+        let mut last_end = 0.0f64;
+        for k in 0..80_000u32 {
+            let t = f64::from(k) * 1e-3;
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            let noise = (seed >> 8) as f32 / (1 << 24) as f32 * 2e-3 - 1e-3;
+            // A rail wave of 10 m, 1 mm: sections with something in them.
+            let z = 2e-3 * (core::f64::consts::TAU * speed * t / 10.0).sin() as f32;
+            let unknown = (20.0..40.0).contains(&t);
+            let sample = Sample {
+                time_s: t,
+                accel_m_s2: [noise, -noise, 9.80665 + noise + z],
+                speed_m_s: if unknown { f32::NAN } else { speed as f32 },
+                validity: Validity {
+                    speed_unknown: unknown,
+                    ..Validity::OK
+                },
+            };
+            monitor.push(&sample);
+            while let Some(e) = monitor.pop_event() {
+                if let EventKind::Section {
+                    start_m, length_m, ..
+                } = e.kind
+                {
+                    last_end = last_end.max(start_m + f64::from(length_m));
+                    assert!(
+                        last_end <= monitor.distance_m(),
+                        "a section ends at {last_end} m, the monitor has run {} m",
+                        monitor.distance_m()
+                    );
+                }
+            }
+        }
+        // It ran 80 s at 11.1 m/s, 18 s of them blind to the odometry.
+        let run = monitor.distance_m();
+        assert!((run - 62.0 * speed).abs() < 2.0, "{run} m");
+        assert!(last_end > run - 120.0, "sections reported to {last_end} m");
+    }
 
     #[test]
     fn the_spectral_design_alone_is_the_monitors() {

@@ -54,12 +54,14 @@ const BUDGET_RAM: u64 = 64 * 1024;
 const RAM_START: u64 = 0x2000_0000;
 /// End of memory.x's RAM region (REPLAY starts here).
 const RAM_END: u64 = 0x2008_0000;
-/// Faults of the second run (record indices: 1 ms each).
-const FAULTS: [&str; 4] = [
+/// Faults of the second run (record indices: 1 ms each); the last is the
+/// longest gap the monitor bridges (`MAX_FILL_SAMPLES`).
+const FAULTS: [&str; 5] = [
     "bus@3000+40",
     "stuck@5000+300",
     "saturation@7000+50",
     "missing@9000+300",
+    "missing@9500+2000",
 ];
 
 struct Sizes {
