@@ -359,8 +359,16 @@ impl SpectralDesign {
         // kernel averages it to the window's autocorrelation at the lag
         // (Priestley, *Spectral Analysis and Time Series*, 1981, §6.2.3),
         // nothing once the lag passes a segment (under about 41 km/h).
-        let mut within = [[0.0f32; 4]; POINTS];
-        let mut cross = [[0.0f32; 4]; POINTS];
+        let spacing = 0.5 * (self.lags_m[2] + self.lags_m[3] - self.lags_m[0] - self.lags_m[1]);
+        let segment_s = SEGMENT as f32 / self.rate_hz;
+        let rho = hann::autocorrelation(spacing / speed / segment_s);
+        // Bin i smooths points 2i .. 2i + KERNEL − 1 and takes the cross
+        // term at its centre: it is made as soon as its last point is, from
+        // the last KERNEL points held (the 127 points of both terms would
+        // take 4 KB of the board's stack at its deepest call).
+        let mut within = [[0.0f32; 4]; KERNEL];
+        let mut cross = [[0.0f32; 4]; KERNEL];
+        let mut out = [[0.0f32; 4]; BINS];
         for p in 0..POINTS {
             let omega = omega0 + p as f32 * half_bin;
             // Each bogie's two channels: [z re, z im, x re, x im].
@@ -386,28 +394,31 @@ impl SpectralDesign {
             let entries = if p < FORWARD_POINTS { 4 } else { 1 };
             let (ff, rr) = (outer(&front, &front), outer(&rear, &rear));
             let (fr, rf) = (outer(&front, &rear), outer(&rear, &front));
+            let slot = p % KERNEL;
+            within[slot] = [0.0; 4];
+            cross[slot] = [0.0; 4];
             for e in 0..entries {
-                within[p][e] = (ff[e] + rr[e]) * rail;
-                cross[p][e] = (fr[e] + rf[e]) * rail;
+                within[slot][e] = (ff[e] + rr[e]) * rail;
+                cross[slot][e] = (fr[e] + rf[e]) * rail;
             }
-        }
-        let spacing = 0.5 * (self.lags_m[2] + self.lags_m[3] - self.lags_m[0] - self.lags_m[1]);
-        let segment_s = SEGMENT as f32 / self.rate_hz;
-        let rho = hann::autocorrelation(spacing / speed / segment_s);
-        core::array::from_fn(|i| {
-            core::array::from_fn(|e| {
+            let Some(first) = (p + 1).checked_sub(KERNEL).filter(|f| f % 2 == 0) else {
+                continue;
+            };
+            let i = first / 2;
+            for (e, o) in out[i].iter_mut().enumerate() {
                 if e > 0 && i >= FORWARD_BANDS * BAND_BINS {
-                    return 0.0;
+                    continue;
                 }
                 let smoothed: f32 = self
                     .kernel
                     .iter()
                     .enumerate()
-                    .map(|(m, k)| k * within[2 * i + m][e])
+                    .map(|(m, k)| k * within[(first + m) % KERNEL][e])
                     .sum();
-                smoothed + rho * cross[2 * i + KERNEL_HALF_BINS][e]
-            })
-        })
+                *o = smoothed + rho * cross[(first + KERNEL_HALF_BINS) % KERNEL][e];
+            }
+        }
+        out
     }
 
     /// `R_hk` of hypothesis `h` at `speed` (m/s) (see `response`): times the
