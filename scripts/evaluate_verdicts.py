@@ -12,7 +12,11 @@
   at 20 km/h, 500 m at 40 and 70 km/h), and whether it was ever called
   `healthy` (it must not be).
 
-Usage: python3 scripts/evaluate_verdicts.py [--seeds N] [--jobs N]
+With --hertz the plant is the reference with nonlinear Hertz contact
+(`railmon monitor --hertz`), and the table goes to
+docs/validation/suspension-verdicts-hertz-table.md.
+
+Usage: python3 scripts/evaluate_verdicts.py [--seeds N] [--jobs N] [--hertz]
 (needs a release build; binary: $RAILMON, else
 $CARGO_TARGET_DIR/release/railmon, else target/release/railmon). What it
 prints also goes to docs/validation/suspension-verdicts-table.md, with the
@@ -43,6 +47,8 @@ def run(job):
     spec = f"{track},track_length={LENGTH_M},seed={seed},min_wavelength=1"
     cmd = [binary(), "monitor", "--synthetic", spec, "--speed", str(speed),
            "--seed", str(seed), "--mismatch", "10", "--json"]
+    if os.environ.get("RAILMON_HERTZ"):
+        cmd.append("--hertz")
     if fault:
         cmd += ["--fault", f"{fault}=0"]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
@@ -57,15 +63,25 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--hertz", action="store_true",
+                    help="the plant with nonlinear Hertz contact")
     a = ap.parse_args()
+    if a.hertz:
+        # (The workers inherit the environment, however they start.)
+        os.environ["RAILMON_HERTZ"] = "1"
     seeds = list(range(7, 7 + a.seeds))
+    # The Hertz plant has no static equilibrium with a spring at 0
+    # ("reference plant: gravity drives a rigid-body mode"): dampers only.
+    broken = [e for e in PRIMARY if not (a.hertz and ".spring." in e)]
     jobs = [(t, v, s, f) for t in TRACKS for v in SPEEDS for s in seeds
-            for f in [None] + PRIMARY]
+            for f in [None] + broken]
     with concurrent.futures.ProcessPoolExecutor(max_workers=max(1, a.jobs)) as pool:
         results = dict(pool.map(run, jobs))
 
-    with validation_table.recorded("suspension-verdicts"):
-        print(f"Rails with waves >= 1 m, {LENGTH_M} m, --mismatch 10, seeds {seeds}; "
+    name = "suspension-verdicts-hertz" if a.hertz else "suspension-verdicts"
+    plant = "Hertz-contact plant" if a.hertz else "vertical10 plant"
+    with validation_table.recorded(name):
+        print(f"{plant}; rails with waves >= 1 m, {LENGTH_M} m, --mismatch 10, seeds {seeds}; "
               "verdict at the end, (where first healthy / first a fault, m).\n")
         print("### Healthy cars\n")
         print("| track | km/h | seed | " + " | ".join(PRIMARY) + " | secondary | false events |")
@@ -102,6 +118,10 @@ def main():
               "fault verdict at, m (per track and seed) |")
         print("|---|---|---|---|---|---|")
         for e in PRIMARY:
+            if e not in broken:
+                print(f"| {e} | all | not run: the Hertz plant has no static equilibrium "
+                      "with a spring at 0 | | | |")
+                continue
             for v in SPEEDS:
                 at, within, wrong, called_healthy = [], 0, 0, 0
                 for t in TRACKS:

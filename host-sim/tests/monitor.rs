@@ -113,6 +113,34 @@ fn a_rail_without_short_waves_is_no_suspension_fault() {
     assert_suspension_healthy(&out.summary);
 }
 
+/// The plant with nonlinear Hertz contact in the loop (`--hertz`): for
+/// the small motions of a healthy car on FRA 5 it is the linear plant to
+/// first order, so the monitor must find the same track and no fault, and
+/// a broken damper 2 as soon (measured on 1 500 m: estimated D1 r.m.s.
+/// 3.76 mm with the linear plant, 3.81 mm with Hertz, 3.82 mm true; damper
+/// 2 named at 216 m by both).
+#[test]
+fn the_hertz_plant_gives_the_monitor_the_linear_plants_ride() {
+    let run =
+        |extra: &[&str]| monitor(&args_on("fra:5,track_length=700,seed=3", extra), false).unwrap();
+    let (linear, hertz) = (run(&[]), run(&["--hertz"]));
+    assert_eq!(hertz.summary.plant, "vertical10+hertz");
+    let (l, h) = (&linear.summary.track_d1, &hertz.summary.track_d1);
+    assert!((l.true_rms_m - h.true_rms_m).abs() < 1e-12, "the same rail");
+    assert!(
+        (l.estimated_rms_m - h.estimated_rms_m).abs() < 0.03 * l.true_rms_m,
+        "{} against {} m",
+        h.estimated_rms_m,
+        l.estimated_rms_m
+    );
+    assert!(h.correlation > 0.99, "{}", h.correlation);
+    assert!(hertz.summary.suspension_fault.is_none());
+    let broken = run(&["--hertz", "--fault", "primary.damper.2=0"]);
+    let f = broken.summary.suspension_fault.as_ref().expect("named");
+    assert_eq!(f.element, "primary.damper.2");
+    assert!(f.distance_m < 500.0, "{} m", f.distance_m);
+}
+
 /// The roughest track at the top speed, the board's vertical axis at
 /// 4 m/s² r.m.s.: the forward axis's tilt reading divides by the vertical
 /// one, so the error in its bias leaks the vertical acceleration and its

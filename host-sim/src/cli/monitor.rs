@@ -82,6 +82,10 @@ pub struct MonitorArgs {
     /// north and east); the line's positions must be known.
     #[arg(long, value_name = "M", requires = "line")]
     pub gps_noise: Option<f64>,
+    /// The plant with nonlinear Hertz contact (wheels may lift) instead of
+    /// the linear vertical10: a richer plant than the monitor's model.
+    #[arg(long)]
+    pub hertz: bool,
     /// Print summary.json on stdout instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -108,6 +112,7 @@ impl MonitorArgs {
             line_name: self.line_name.clone(),
             speed_scale_error_pct: self.speed_scale_error,
             gps_noise_m: self.gps_noise,
+            hertz: self.hertz,
         }
     }
 }

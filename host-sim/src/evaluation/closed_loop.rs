@@ -137,6 +137,9 @@ pub struct Scenario<'a> {
     /// How the plant's rail runs between the track's points.
     pub rail: RailInterpolation,
     pub seed: u64,
+    /// The plant with nonlinear Hertz contact ([`crate::plant::hertz`]),
+    /// integrated by RK4 at its stated accuracy, instead of the linear one.
+    pub hertz: bool,
 }
 
 fn plant_model(s: &Scenario) -> Result<Vertical10, Failure> {
@@ -169,6 +172,14 @@ pub fn run(
     let sub = (period / default_dt(f_max)).ceil().max(1.0) as usize;
     let dt = period / sub as f64;
     let (ss, d) = linear_system::<N, W, S, U>(&plant, dt)?;
+    // The nonlinear plant, and its RK4 substeps per sample.
+    let hertz = s
+        .hertz
+        .then(|| crate::plant::hertz::HertzPlant::new(&plant))
+        .transpose()?;
+    let hertz_sub = hertz
+        .as_ref()
+        .map_or(1, |h| h.substeps(period, crate::plant::hertz::H_OMEGA));
     let (ad, bd) = (ColumnMajor::new(&d.ad), ColumnMajor::new(&d.bd));
     let acc_a: [[f64; S]; N] = core::array::from_fn(|i| ss.a[N + i]);
     let acc_b: [[f64; U]; N] = core::array::from_fn(|i| ss.b[N + i]);
@@ -268,8 +279,13 @@ pub fn run(
         let a_train = drive.step(k, period);
         let u = wheel_inputs::<W, U>(&plant.wheel_x, &rail, pos, v);
         let mut acc = [0.0; N];
-        acc_a.mul_add(&x, &mut acc);
-        acc_b.mul_add(&u, &mut acc);
+        match &hertz {
+            Some(h) => acc.copy_from_slice(&h.derivative(&x, &u)[N..]),
+            None => {
+                acc_a.mul_add(&x, &mut acc);
+                acc_b.mul_add(&u, &mut acc);
+            }
+        }
         for p in 0..3 {
             let a = (acc[cz] + floor_x[p] * acc[cp]) as f32;
             true_wb[p].push(wb[p].process(a));
@@ -312,8 +328,27 @@ pub fn run(
                 events.push(ev);
             }
         }
+        if let Some(h) = &hertz {
+            // RK4 substeps, the rail inputs moving with the vehicle.
+            let step = period / hertz_sub as f64;
+            let at = |t: f64| wheel_inputs::<W, U>(&plant.wheel_x, &rail, pos + v * t, v);
+            let axpy = |x: &[f64; S], a: f64, d: &[f64; S]| -> [f64; S] {
+                core::array::from_fn(|i| x[i] + a * d[i])
+            };
+            for j in 0..hertz_sub {
+                let t0 = j as f64 * step;
+                let (u0, um, u1) = (at(t0), at(t0 + 0.5 * step), at(t0 + step));
+                let k1 = h.derivative(&x, &u0);
+                let k2 = h.derivative(&axpy(&x, 0.5 * step, &k1), &um);
+                let k3 = h.derivative(&axpy(&x, 0.5 * step, &k2), &um);
+                let k4 = h.derivative(&axpy(&x, step, &k3), &u1);
+                x = core::array::from_fn(|i| {
+                    x[i] + step / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+                });
+            }
+        }
         // The plant's own steps to the next sample, inputs held over each.
-        for j in 0..sub {
+        for j in (0..sub).filter(|_| hertz.is_none()) {
             let u = if j == 0 {
                 u
             } else {

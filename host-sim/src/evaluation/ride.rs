@@ -63,6 +63,8 @@ pub struct RideSpec {
     /// Position fixes once a second with this noise, m (1σ, each axis), on a
     /// line whose positions are known.
     pub gps_noise_m: Option<f64>,
+    /// The plant with nonlinear Hertz contact.
+    pub hertz: bool,
 }
 
 /// `summary.json`.
@@ -109,6 +111,8 @@ pub struct MonitorSummary {
     pub suspension_states: Vec<super::verdicts::ElementVerdict>,
     /// The speed the monitor was given over the true one, less 1, %.
     pub speed_scale_error_pct: f64,
+    /// The plant: `vertical10`, or `vertical10+hertz` (nonlinear contact).
+    pub plant: &'static str,
     /// With `--line`: each event's chainage against the truth.
     pub line_placement: Option<super::placement::PlacementScore>,
 }
@@ -401,6 +405,7 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
         sensor_faults: &sensor_faults,
         seed: args.seed,
         rail: args.rail,
+        hertz: args.hertz,
     };
     let bar = crate::io::progress::Progress::with("monitor", 1000, progress);
     let mut export = match &args.export_ride {
@@ -503,6 +508,11 @@ pub fn monitor(args: &RideSpec, progress: bool) -> Result<MonitorOutput, Failure
     let summary = MonitorSummary {
         line_placement,
         speed_scale_error_pct: args.speed_scale_error_pct,
+        plant: if args.hertz {
+            "vertical10+hertz"
+        } else {
+            "vertical10"
+        },
         suspension_scored_m: run.suspension_scored_m,
         suspension_states: super::verdicts::element_verdicts(&run.events),
         suspension_margins,
