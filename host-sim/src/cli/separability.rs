@@ -30,6 +30,10 @@ pub struct SeparabilityArgs {
     /// accelerometer on the carbody floor above bogie 1).
     #[arg(long, value_enum, default_value = "tilt")]
     pub second: Second,
+    /// The rail without waves shorter than this, m (the track spectra's
+    /// band stops at about 1 m; the generator's `min_wavelength`).
+    #[arg(long, value_name = "M")]
+    pub min_wavelength: Option<f64>,
     /// Print JSON lines instead of a table.
     #[arg(long)]
     pub json: bool,
@@ -66,7 +70,18 @@ pub fn run(args: &SeparabilityArgs) -> Result<(), Failure> {
     if !(args.tolerance.is_finite() && (0.0..=50.0).contains(&args.tolerance)) {
         return Err(InputError::option("--tolerance", "must be in [0, 50] percent").into());
     }
-    let rows = rows(&vehicle.params, &speeds, args.tolerance, args.second)?;
+    if let Some(m) = args.min_wavelength {
+        if !(m.is_finite() && (0.01..=25.0).contains(&m)) {
+            return Err(InputError::option("--min-wavelength", "must be in [0.01, 25] m").into());
+        }
+    }
+    let rows = rows(
+        &vehicle.params,
+        &speeds,
+        args.tolerance,
+        args.second,
+        args.min_wavelength,
+    )?;
     if args.json {
         let mut text = String::new();
         for r in &rows {

@@ -30,6 +30,13 @@
 //! the pair (board vertical, floor vertical), the expected spectra computed
 //! from the whole car's response smoothed by the window directly.
 //!
+//! `--min-wavelength M` takes the truths' rail without waves shorter than
+//! `M` (as the generator's `min_wavelength` makes it, and as the track
+//! spectra's band stops at about 1 m): their bins above `v / M` hold the
+//! sensors' noise alone (a sharp cut per bin: the window's leakage across
+//! the cut, a bin or so, is left out); the hypotheses stay the monitor's,
+//! which does not know the cut.
+//!
 //! The rail is the monitor's prior (FRA class 5's level, see
 //! [`railmon_core::estimator::observer::ObserverConfig`]); the sensor the ADXL355's
 //! noise at 1 kHz.
@@ -254,12 +261,35 @@ fn divergence(t: &[Spectrum; BINS], a: &[Spectrum; BINS], forward: usize) -> f64
     total
 }
 
-/// Every row, speed by speed.
+/// `response` on a rail without waves shorter than `min_wavelength_m` at
+/// `speed` (m/s): nothing in the bins above `v / M`.
+fn cut(
+    response: &[Spectrum; BINS],
+    min_wavelength_m: Option<f64>,
+    speed: f64,
+    bin_hz: f64,
+) -> [Spectrum; BINS] {
+    let Some(m) = min_wavelength_m else {
+        return *response;
+    };
+    core::array::from_fn(|i| {
+        let f = (FIRST_BIN + i) as f64 * bin_hz;
+        if f > speed / m {
+            [0.0; 4]
+        } else {
+            response[i]
+        }
+    })
+}
+
+/// Every row, speed by speed; the truths on a rail without waves shorter
+/// than `min_wavelength_m`, if given.
 pub fn rows(
     params: &VehicleParams,
     speeds_kmh: &[f64],
     tolerance_pct: f64,
     second: Second,
+    min_wavelength_m: Option<f64>,
 ) -> Result<Vec<Row>, Failure> {
     let nominal = design(*params)?;
     let (noise, config) = (nominal.noise_psd, nominal.config);
@@ -303,16 +333,15 @@ pub fn rows(
             let l = |h: usize| profile_log_likelihood(periodogram, &models[h], noise, forward);
             f64::from(l(h) - l(0)) * per_km
         };
-        let healthy = expected(&models[0], level, noise);
-        let healthy_corners: Vec<_> = corners
-            .iter()
-            .map(|c| expected(&c[s][0], level, noise))
-            .collect();
+        let truth =
+            |r: &[Spectrum; BINS]| expected(&cut(r, min_wavelength_m, v, bins.0), level, noise);
+        let healthy = truth(&models[0]);
+        let healthy_corners: Vec<_> = corners.iter().map(|c| truth(&c[s][0])).collect();
         for (h, model) in models.iter().enumerate().skip(1) {
             let Some((element, fraction)) = suspension::hypothesis(h) else {
                 continue;
             };
-            let faulted = expected(model, level, noise);
+            let faulted = truth(model);
             let rate = evidence(&faulted, h, forward);
             let worst = healthy_corners
                 .iter()
