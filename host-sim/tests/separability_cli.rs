@@ -156,3 +156,41 @@ fn a_carbody_sensor_would_tell_the_secondary_spring() {
         assert!((vt - vc).abs() < 0.01 * vt, "{t} against {c}");
     }
 }
+
+/// A rail without waves under 1 m excites nothing above `v / 1 m`: at
+/// 20 km/h (5.6 Hz) a broken primary damper gives under a tenth of what
+/// it gives on the prior's rail and is never found, while at 40 km/h the
+/// broken primary elements stay separable (the tilt's comb lies below
+/// 11 Hz).
+#[test]
+fn a_rail_without_short_waves_hides_the_dampers_at_20_km_h() {
+    let base = ["separability", "--speeds", "20,40", "--json"];
+    let prior = rows(&base);
+    let cut = rows(&[&base[..], &["--min-wavelength", "1"]].concat());
+    let at = |rows: &[Value], kmh: f64, element: &str| {
+        rows.iter()
+            .find(|r| {
+                r["element"] == element
+                    && num(r, "speed_kmh") == kmh
+                    && (num(r, "fraction") - 0.05).abs() < 1e-6
+            })
+            .unwrap_or_else(|| panic!("{element} at {kmh}"))
+            .clone()
+    };
+    for damper in ["primary.damper.1", "primary.damper.2"] {
+        let (p, c) = (at(&prior, 20.0, damper), at(&cut, 20.0, damper));
+        assert!(
+            num(&c, "detection_nats_per_km") < 0.1 * num(&p, "detection_nats_per_km"),
+            "{c} against {p}"
+        );
+        assert!(c["detected_at_m"].is_null(), "{c}");
+    }
+    for element in PRIMARY {
+        let c = at(&cut, 40.0, element);
+        assert_eq!(c["separable"], true, "{c}");
+        assert!(num(&c, "detected_at_m") < 500.0, "{c}");
+    }
+    let bad = railmon(&["separability", "--min-wavelength", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--min-wavelength"));
+}
