@@ -113,6 +113,26 @@ fn a_rail_without_short_waves_is_no_suspension_fault() {
     assert_suspension_healthy(&out.summary);
 }
 
+/// A rail without waves under 1 m (the track spectra's band) leaves no
+/// vertical signal above 11 Hz at 40 km/h, where the tilt's leak is
+/// measured, so the tilt went unscored and a broken spring 1 took 1 945 m
+/// (seed 7, 2 km). With the leak profiled per hypothesis it is named at the
+/// first decision after the warm-up.
+#[test]
+fn a_broken_spring_on_a_rail_without_short_waves_is_named_within_500_m() {
+    let out = monitor(
+        &args_on(
+            "fra:5,track_length=600,seed=7,min_wavelength=1",
+            &["--fault", "primary.spring.1=0", "--mismatch", "10"],
+        ),
+        false,
+    )
+    .unwrap();
+    let f = out.summary.suspension_fault.as_ref().expect("named");
+    assert_eq!(f.element, "primary.spring.1");
+    assert!(f.distance_m < 500.0, "{} m", f.distance_m);
+}
+
 /// The plant with nonlinear Hertz contact in the loop (`--hertz`): for
 /// the small motions of a healthy car on FRA 5 it is the linear plant to
 /// first order, so the monitor must find the same track and no fault, and

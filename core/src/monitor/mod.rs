@@ -876,6 +876,7 @@ impl<'d> Monitor<'d> {
         self.judged_on = on;
         let evidence = Evidence {
             margins: self.suspension.margins(),
+            healthy_margins: self.suspension.healthy_margins(),
             scored_m,
             finding,
             sensor_fault,

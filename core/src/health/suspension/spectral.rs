@@ -478,6 +478,10 @@ pub struct SpectralHealth {
     /// The average's lowest and highest segment speed, m/s.
     epoch_range: (f32, f32),
     evidence: [f32; HYPOTHESES],
+    /// The same, but where the tilt's leak was not measured the tilt left
+    /// out (the vertical channel alone): what a healthy verdict must also
+    /// pass ([`SpectralHealth::healthy_margins`]).
+    measured_evidence: [f32; HYPOTHESES],
     scored_m: f32,
     reported: Option<Finding>,
     scoring: Option<Scoring>,
@@ -495,14 +499,19 @@ pub struct SpectralHealth {
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Scoring {
     mean: [Spectrum; BINS],
-    /// The bands the tilt is scored in: none when its leak could not be
-    /// measured.
+    /// The bands the tilt is scored in.
     forward_bands: usize,
+    /// The leak could not be measured: each hypothesis puts in its own
+    /// ([`profiled_leak`]).
+    profile_leak: bool,
     segments: f32,
     speed: f32,
     run_m: f32,
     /// Each hypothesis's log-likelihood in each band.
     likelihood: [[f32; BANDS]; HYPOTHESES],
+    /// The same in the tilt's bands without the tilt, when its leak is
+    /// profiled (above them the two are one).
+    vertical: [[f32; FORWARD_BANDS]; HYPOTHESES],
     /// Each band's shape spread under the hypothesis that fits it best (see
     /// [`band_spread`]).
     spread: [f32; BANDS],
@@ -529,6 +538,7 @@ impl SpectralHealth {
             epoch_run_m: 0.0,
             epoch_range: (f32::INFINITY, f32::NEG_INFINITY),
             evidence: [0.0; HYPOTHESES],
+            measured_evidence: [0.0; HYPOTHESES],
             scored_m: 0.0,
             reported: None,
             scoring: None,
@@ -701,15 +711,13 @@ impl SpectralHealth {
         }
         self.scoring = Some(Scoring {
             mean,
-            forward_bands: if leak.is_some() {
-                design.forward_bands
-            } else {
-                0
-            },
+            forward_bands: design.forward_bands,
+            profile_leak: leak.is_none(),
             segments: n,
             speed: self.epoch_speed,
             run_m: self.epoch_run_m,
             likelihood: [[0.0; BANDS]; HYPOTHESES],
+            vertical: [[0.0; FORWARD_BANDS]; HYPOTHESES],
             spread: [f32::INFINITY; BANDS],
             next: 0,
         });
@@ -730,7 +738,14 @@ impl SpectralHealth {
         // would take 12 kB of a board's RAM to save it this once an average.
         let response = design.response(h, sc.speed);
         let (noise, forward) = (design.noise_psd, sc.forward_bands);
-        sc.likelihood[h] = band_log_likelihoods(&sc.mean, &response, noise, forward);
+        sc.likelihood[h] =
+            band_log_likelihoods_with(&sc.mean, &response, noise, forward, sc.profile_leak);
+        let vertical = if sc.profile_leak {
+            band_log_likelihoods(&sc.mean, &response, noise, 0)
+        } else {
+            sc.likelihood[h]
+        };
+        sc.vertical[h] = core::array::from_fn(|b| vertical[b]);
         for (s, v) in sc.spread.iter_mut().zip(band_spread(&sc.mean, &response)) {
             *s = s.min(v);
         }
@@ -742,17 +757,26 @@ impl SpectralHealth {
         // The same bands for every hypothesis: one left out moves none
         // against another.
         let scored: [bool; BANDS] = sc.spread.map(|s| s <= BAND_SHAPE_LIMIT);
-        let likelihood = sc.likelihood.map(|bands| {
+        let total = |bands: &[f32; BANDS]| {
             let kept = bands.iter().zip(&scored).filter(|(_, &k)| k);
             sc.segments * kept.map(|(l, _)| l).sum::<f32>()
+        };
+        let likelihood = sc.likelihood.map(|b| total(&b));
+        let measured: [f32; HYPOTHESES] = core::array::from_fn(|h| {
+            let mut bands = sc.likelihood[h];
+            bands[..FORWARD_BANDS].copy_from_slice(&sc.vertical[h]);
+            total(&bands)
         });
-        if !likelihood.iter().all(|l| l.is_finite()) {
+        if !likelihood.iter().chain(&measured).all(|l| l.is_finite()) {
             // One hypothesis left out would shift every margin: none counts.
             return None;
         }
         // Scales evidence of hundreds of nats: crate::fmath's 2 ulp, not micromath's 2.4e-3.
         let forget = crate::fmath::exp(-sc.run_m / design.config.window_m);
         for (e, &l) in self.evidence.iter_mut().zip(&likelihood) {
+            *e = forget * *e + l;
+        }
+        for (e, &l) in self.measured_evidence.iter_mut().zip(&measured) {
             *e = forget * *e + l;
         }
         self.scored_m += sc.run_m;
@@ -798,6 +822,16 @@ impl SpectralHealth {
     /// (healthy first, 0; see [`suspension::hypothesis`]).
     pub fn margins(&self) -> [f32; HYPOTHESES] {
         core::array::from_fn(|h| self.evidence[h] - self.evidence[0])
+    }
+
+    /// [`Self::margins`] of the evidence whose tilt was scored only with a
+    /// measured leak: with the leak profiled, a healthy response and a leak
+    /// can stand in for a broken rear spring (its pitch without the
+    /// wheelbase comb's zeros, which a leak of the vertical channel fills;
+    /// measured: a broken spring 2 called healthy at 216 m on FRA 4, waves
+    /// ≥ 1 m, 40 km/h), so health must show in both.
+    pub fn healthy_margins(&self) -> [f32; HYPOTHESES] {
+        core::array::from_fn(|h| self.measured_evidence[h] - self.measured_evidence[0])
     }
 
     /// Run scored so far, m.
@@ -998,6 +1032,26 @@ pub fn band_log_likelihoods(
     noise: f32,
     forward_bands: usize,
 ) -> [f32; BANDS] {
+    band_log_likelihoods_with(periodogram, response, noise, forward_bands, false)
+}
+
+/// [`band_log_likelihoods`], with the leak of the vertical channel into
+/// the tilt (`x = g θ + c z`, see `measure_vertical_leak`) left free
+/// when `profile_leak`: put in at its maximum-likelihood value for this
+/// hypothesis ([`profiled_leak`]), for averages whose leak could not be
+/// measured (a rail without the short waves it is measured on).
+pub fn band_log_likelihoods_with(
+    periodogram: &[Spectrum; BINS],
+    response: &[Spectrum; BINS],
+    noise: f32,
+    forward_bands: usize,
+    profile_leak: bool,
+) -> [f32; BANDS] {
+    let leak = if profile_leak {
+        profiled_leak(periodogram, response, noise, forward_bands)
+    } else {
+        0.0
+    };
     let mut total = [0.0; BANDS];
     let diagonal = 1.0 + MODEL_ERROR;
     let level_at = |i: &Spectrum, r: &Spectrum| (i[0] - noise).max(1e-3 * i[0]) / (diagonal * r[0]);
@@ -1011,7 +1065,7 @@ pub fn band_log_likelihoods(
             let zz = level * diagonal * r[0] + noise;
             total[band] -= libm::logf(zz) + i[0] / zz;
             if band < forward_bands {
-                total[band] += tilt_given_vertical(i, r, level_at(i, r), noise);
+                total[band] += tilt_given_vertical(i, r, level_at(i, r), noise, leak);
             }
         }
     }
@@ -1050,9 +1104,39 @@ fn band_spread(periodogram: &[Spectrum; BINS], response: &[Spectrum; BINS]) -> [
     spread
 }
 
-/// `−[ln σ² + |X − βZ|²‾ / σ²]` of one bin at rail level `a` (see
-/// [`profile_log_likelihood`]).
-fn tilt_given_vertical(i: &Spectrum, r: &Spectrum, a: f32, noise: f32) -> f32 {
+/// The leak `c` that maximises the tilt's terms of hypothesis `response`
+/// on `periodogram` (its first `forward_bands` bands): each bin's residual
+/// `|X − cZ − βZ|²‾` is `res₀ − 2c (Re Ī_zx − Re β Ī_zz) + c² Ī_zz`, so
+/// `c = Σ (Re Ī_zx − Re β Ī_zz)/σ² / Σ Ī_zz/σ²`, the cross-spectrum the
+/// hypothesis does not explain regressed on the vertical power; within
+/// ±[`MAX_LEAK`]. One real constant over every bin: a fault's signature in
+/// `β` moves with frequency (the wheelbase comb), a bias's does not.
+pub fn profiled_leak(
+    periodogram: &[Spectrum; BINS],
+    response: &[Spectrum; BINS],
+    noise: f32,
+    forward_bands: usize,
+) -> f32 {
+    let diagonal = 1.0 + MODEL_ERROR;
+    let (mut num, mut den) = (0.0f32, 0.0f32);
+    let bins = (forward_bands * BAND_BINS).min(BINS);
+    for (i, r) in periodogram[..bins].iter().zip(&response[..bins]) {
+        let a = (i[0] - noise).max(1e-3 * i[0]) / (diagonal * r[0]);
+        let (zz, _, sigma2) = tilt_model(r, a, noise);
+        num += (i[2] - a * r[2] * i[0] / zz) / sigma2;
+        den += i[0] / sigma2;
+    }
+    let c = num / den;
+    if c.is_finite() {
+        c.clamp(-MAX_LEAK, MAX_LEAK)
+    } else {
+        0.0
+    }
+}
+
+/// One bin's model at rail level `a`: `P_zz`, `|P_xz|²` and the tilt's
+/// variance given the vertical, `σ² = P_xx − |P_xz|²/P_zz`.
+fn tilt_model(r: &Spectrum, a: f32, noise: f32) -> (f32, f32, f32) {
     let diagonal = 1.0 + MODEL_ERROR;
     let zz = a * diagonal * r[0] + noise;
     let xx = a * diagonal * r[1] + noise;
@@ -1061,8 +1145,18 @@ fn tilt_given_vertical(i: &Spectrum, r: &Spectrum, a: f32, noise: f32) -> f32 {
     // (Floored: the kernel-smoothed matrix with the bogies' cross term at
     // its centre need not be exactly positive definite.)
     let sigma2 = (xx - cross2 / zz).max(1e-3 * xx);
+    (zz, cross2, sigma2)
+}
+
+/// `−[ln σ² + |X − cZ − βZ|²‾ / σ²]` of one bin at rail level `a`, leak
+/// `c` taken off (see [`profile_log_likelihood`], [`profiled_leak`]).
+fn tilt_given_vertical(i: &Spectrum, r: &Spectrum, a: f32, noise: f32, leak: f32) -> f32 {
+    let (zz, cross2, sigma2) = tilt_model(r, a, noise);
     let re_beta_i = a * (r[2] * i[2] + r[3] * i[3]) / zz;
-    let residual = i[1] - 2.0 * re_beta_i + cross2 / (zz * zz) * i[0];
+    let mut residual = i[1] - 2.0 * re_beta_i + cross2 / (zz * zz) * i[0];
+    if leak != 0.0 {
+        residual += leak * (leak * i[0] - 2.0 * (i[2] - a * r[2] * i[0] / zz));
+    }
     -(libm::logf(sigma2) + residual / sigma2)
 }
 
@@ -1091,6 +1185,39 @@ mod tests {
             &config,
         )
         .unwrap()
+    }
+
+    /// A periodogram that is a hypothesis's expectation with a leak `c` of
+    /// the vertical channel in the tilt (`x + c z`: `P_xx + 2c Re P_zx +
+    /// c² P_zz`, `P_zx + c P_zz`): the profiled leak is `c`, and its terms
+    /// are those of the periodogram with `c` taken off.
+    #[test]
+    fn a_leak_put_in_is_the_leak_profiled_out() {
+        let d = aalrt_design(MOUNT);
+        let (level, noise, c) = (2e-5f32, d.noise_psd, 0.03f32);
+        for h in [0usize, 3, 8] {
+            let r = d.response(h, 40.0 / 3.6);
+            let diagonal = 1.0 + MODEL_ERROR;
+            let p: [Spectrum; BINS] = core::array::from_fn(|k| {
+                let [zz, xx, re, im] = r[k];
+                let (zz, xx) = (level * diagonal * zz + noise, level * diagonal * xx + noise);
+                let (re, im) = (level * re, level * im);
+                [zz, xx + 2.0 * c * re + c * c * zz, re + c * zz, im]
+            });
+            let got = profiled_leak(&p, &r, noise, FORWARD_BANDS);
+            assert!((got - c).abs() < 1e-4, "hypothesis {h}: {got}");
+            let mut taken = p;
+            remove_vertical_leak(&mut taken, c);
+            let profiled = band_log_likelihoods_with(&p, &r, noise, FORWARD_BANDS, true);
+            let known = band_log_likelihoods(&taken, &r, noise, FORWARD_BANDS);
+            for (a, b) in profiled.iter().zip(&known) {
+                assert!((a - b).abs() < 1e-3 * b.abs().max(1.0), "{a} against {b}");
+            }
+        }
+        // A leak beyond the plausible is held at it.
+        let r = d.response(0, 40.0 / 3.6);
+        let p = r.map(|[zz, xx, re, im]| [zz + noise, xx + noise, re + 5.0 * zz, im]);
+        assert_eq!(profiled_leak(&p, &r, noise, FORWARD_BANDS), MAX_LEAK);
     }
 
     /// The runtime's f32 spectral matrices (per-wheelset tables, rotated

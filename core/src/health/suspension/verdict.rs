@@ -41,6 +41,9 @@ pub struct Evidence {
     /// Each hypothesis's margin over the healthy one, nats
     /// ([`super::spectral::SpectralHealth::margins`]).
     pub margins: [f32; HYPOTHESES],
+    /// The margins a healthy verdict must also pass
+    /// ([`super::spectral::SpectralHealth::healthy_margins`]).
+    pub healthy_margins: [f32; HYPOTHESES],
     /// Run scored since the evidence (re)started, m.
     pub scored_m: f32,
     /// The comparison's last reported finding, if any.
@@ -117,24 +120,28 @@ impl Verdicts {
             return (Verdict::Fault, self.fractions[e]);
         }
         let base = 1 + e * FRACTIONS.len();
-        let own = &evidence.margins[base..base + FRACTIONS.len()];
-        // (The last fraction is the broken one.)
-        let broken = own[FRACTIONS.len() - 1];
-        // Any evidence for a weakened element is no health (a damper at
-        // half led healthy by 59 nats and was called healthy).
-        let leads = own.iter().any(|&m| m.is_nan() || m >= 0.0);
         let bar = if self.verdicts[e] == Verdict::Healthy {
             0.5 * config.threshold
         } else {
             config.threshold
         };
+        // Health must show in both evidences (see `healthy_margins`).
+        let beaten = [&evidence.margins, &evidence.healthy_margins]
+            .iter()
+            .all(|m| {
+                let own = &m[base..base + FRACTIONS.len()];
+                // Any evidence for a weakened element is no health (a damper at
+                // half led healthy by 59 nats and was called healthy); the
+                // last fraction is the broken one.
+                !own.iter().any(|&m| m.is_nan() || m >= 0.0) && own[FRACTIONS.len() - 1] <= -bar
+            });
         let others = (base..base + FRACTIONS.len()).collect::<heapless::Vec<usize, 4>>();
         let masked = (1..HYPOTHESES).filter(|h| !others.contains(h)).any(|h| {
             let m = evidence.margins[h];
             m.is_nan() || m >= config.isolation
         });
         let warm = evidence.scored_m >= config.warmup_m;
-        if warm && !evidence.sensor_fault && !leads && !masked && broken <= -bar {
+        if warm && !evidence.sensor_fault && beaten && !masked {
             return (Verdict::Healthy, None);
         }
         let why = if evidence.sensor_fault {
@@ -160,11 +167,32 @@ mod tests {
     fn evidence(margins: [f32; HYPOTHESES], scored_m: f32) -> Evidence {
         Evidence {
             margins,
+            healthy_margins: margins,
             scored_m,
             finding: None,
             sensor_fault: false,
             too_slow: false,
         }
+    }
+
+    /// Health must show in the evidence with a measured leak too: a lead
+    /// there for the element's broken hypothesis keeps it not judged, as a
+    /// profiled leak can stand in for a broken rear spring.
+    #[test]
+    fn health_must_show_with_the_measured_leak_too() {
+        let mut v = Verdicts::new(&C);
+        let mut ev = evidence([-3.0 * C.threshold; HYPOTHESES], 2000.0);
+        ev.margins[0] = 0.0;
+        ev.healthy_margins[0] = 0.0;
+        // Spring 2 (element 2)'s hypotheses, in the measured evidence only.
+        let base = 1 + 2 * FRACTIONS.len();
+        ev.healthy_margins[base + 1] = 5.0;
+        v.update(&C, &ev);
+        assert_eq!(v.verdicts()[0], Verdict::Healthy);
+        assert_eq!(v.verdicts()[2], Verdict::NotJudged(NotJudged::Excitation));
+        ev.healthy_margins[base + 1] = -3.0 * C.threshold;
+        v.update(&C, &ev);
+        assert_eq!(v.verdicts()[2], Verdict::Healthy);
     }
 
     /// Margins with element `e`'s hypotheses at `half` and `broken`, the
