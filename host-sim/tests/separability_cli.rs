@@ -36,6 +36,16 @@ fn num(r: &Value, key: &str) -> f64 {
     r[key].as_f64().unwrap_or_else(|| panic!("{key} in {r}"))
 }
 
+/// 40 km/h, the design's parameters exactly (no tolerance box), JSON.
+const AT_40_EXACT: [&str; 6] = [
+    "separability",
+    "--speeds",
+    "40",
+    "--tolerance",
+    "0",
+    "--json",
+];
+
 const PRIMARY: [&str; 4] = [
     "primary.spring.1",
     "primary.damper.1",
@@ -128,14 +138,7 @@ fn bad_options_are_named() {
 /// version of the direct route agreed to 1 %).
 #[test]
 fn a_carbody_sensor_would_tell_the_secondary_spring() {
-    let args = [
-        "separability",
-        "--speeds",
-        "40",
-        "--tolerance",
-        "0",
-        "--json",
-    ];
+    let args = AT_40_EXACT;
     let tilt = rows(&args);
     let carbody = rows(&[&args[..], &["--second", "carbody"]].concat());
     let (t, c) = (
@@ -193,4 +196,29 @@ fn a_rail_without_short_waves_hides_the_dampers_at_20_km_h() {
     let bad = railmon(&["separability", "--min-wavelength", "0"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--min-wavelength"));
+}
+
+/// A second head on bogie 1's frame above wheelset 2 gives the frame's
+/// bounce and pitch directly: every primary element several times the
+/// tilt's evidence, while the secondary spring stays out of reach (only a
+/// carbody head sees it). Its vertical channel is the board's own.
+#[test]
+fn a_rear_bogie_head_speeds_the_primary_elements_not_the_secondary_spring() {
+    let args = AT_40_EXACT;
+    let tilt = rows(&args);
+    let rear = rows(&[&args[..], &["--second", "bogie-rear"]].concat());
+    for element in PRIMARY {
+        let (t, r) = (row(&tilt, element, 0.05), row(&rear, element, 0.05));
+        assert!(
+            num(r, "detection_nats_per_km") > 2.0 * num(t, "detection_nats_per_km"),
+            "{r} against {t}"
+        );
+        let (vt, vr) = (
+            num(t, "vertical_only_nats_per_km"),
+            num(r, "vertical_only_nats_per_km"),
+        );
+        assert!((vt - vr).abs() < 0.01 * vt.abs(), "{t} against {r}");
+    }
+    let s = row(&rear, "secondary.spring.1", 0.05);
+    assert!(s["detected_at_m"].is_null(), "{s}");
 }

@@ -27,7 +27,8 @@ pub struct SeparabilityArgs {
     pub tolerance: f64,
     /// The board's second channel: `tilt` (the monitor as built: the
     /// bogie's tilt from the forward axis) or, as a what-if, `carbody` (an
-    /// accelerometer on the carbody floor above bogie 1).
+    /// accelerometer on the carbody floor above bogie 1) or `bogie-rear` (a
+    /// second head on bogie 1's frame above wheelset 2).
     #[arg(long, value_enum, default_value = "tilt")]
     pub second: Second,
     /// The rail without waves shorter than this, m (the track spectra's

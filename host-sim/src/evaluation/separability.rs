@@ -28,7 +28,10 @@
 //! `--second carbody` asks what a second accelerometer on the carbody floor
 //! above bogie 1 would give in place of the tilt: the same likelihood on
 //! the pair (board vertical, floor vertical), the expected spectra computed
-//! from the whole car's response smoothed by the window directly.
+//! from the whole car's response smoothed by the window directly;
+//! `--second bogie-rear` the same with the second head on bogie 1's frame
+//! above wheelset 2, scored in every band (a bogie frame's first bending
+//! mode lies well above the 60 Hz scored).
 //!
 //! `--min-wavelength M` takes the truths' rail without waves shorter than
 //! `M` (as the generator's `min_wavelength` makes it, and as the track
@@ -71,6 +74,10 @@ pub enum Second {
     Tilt,
     /// The carbody floor's vertical acceleration above bogie 1.
     Carbody,
+    /// A second head on bogie 1's frame at its other end, above wheelset
+    /// 2: its vertical acceleration (the two heads give the frame's bounce
+    /// and pitch directly, without the tilt's leak).
+    BogieRear,
 }
 
 /// One fault at one speed.
@@ -136,17 +143,20 @@ fn expected(response: &[Spectrum; BINS], level: f32, noise: f32) -> [Spectrum; B
     })
 }
 
-/// What-if: the spectral matrix of the board's vertical axis and a
-/// carbody-floor accelerometer `floor_x_m` ahead of the carbody's centre
-/// (`z̈_c + x θ̈_c`; above bogie 1 its centre) of `model`, per unit rail level: the
-/// whole car's response to one rail under all four wheelsets
-/// ([`coordinates`]) times the prior's rail shape (the monitor's, see
-/// [`railmon_core::health::suspension::spectral`]), smoothed by `kernel` around each bin.
-fn carbody_response(
+/// What-if: the spectral matrix of the board's vertical axis and a second
+/// vertical accelerometer on the body whose bounce and pitch are
+/// `second`'s first two, `second.2` ahead of its centre (`z̈ + x θ̈`: the
+/// carbody floor above bogie 1's centre, or bogie 1's frame at its other
+/// end) of `model`, per unit rail level: the whole car's response to one
+/// rail under all four wheelsets ([`coordinates`]) times the prior's rail
+/// shape (the monitor's, see
+/// [`railmon_core::health::suspension::spectral`]), smoothed by `kernel`
+/// around each bin.
+fn two_point_response(
     model: &Vertical6,
     prior: &ObserverConfig,
     board_x_m: f64,
-    floor_x_m: f64,
+    second: (Coord, Coord, f64),
     speed: f64,
     bin_hz: f64,
     kernel: &[f64],
@@ -157,7 +167,7 @@ fn carbody_response(
             .ok_or_else(|| Failure::Other(format!("vertical6 has no {c:?}")))
     };
     let (bz, bp) = (index(Coord::BogieZ(1))?, index(Coord::BogiePitch(1))?);
-    let (cz, cp) = (index(Coord::CarbodyZ)?, index(Coord::CarbodyPitch)?);
+    let (cz, cp, floor_x_m) = (index(second.0)?, index(second.1)?, second.2);
     let reach = (kernel.len() / 2) as f64;
     let mut out = [[0.0f32; 4]; BINS];
     for (i, bin) in out.iter_mut().enumerate() {
@@ -210,7 +220,7 @@ fn responses(
                 })
                 .collect())
         }
-        Second::Carbody => {
+        Second::Carbody | Second::BogieRear => {
             let config = MonitorConfig::new(*params, ADXL355_DEFAULT_ODR_HZ);
             let half_wheelbase = params
                 .require(Param::BogieHalfWheelbase)
@@ -223,12 +233,21 @@ fn responses(
                     (0..hypotheses)
                         .map(|h| {
                             let m = suspension::hypothesis_model(&healthy, h);
-                            let floor_x = 0.5 * (m.wheel_x[0] + m.wheel_x[1]);
-                            carbody_response(
+                            let point = match second {
+                                // The floor above bogie 1's centre.
+                                Second::Carbody => (
+                                    Coord::CarbodyZ,
+                                    Coord::CarbodyPitch,
+                                    0.5 * (m.wheel_x[0] + m.wheel_x[1]),
+                                ),
+                                // The frame's other end.
+                                _ => (Coord::BogieZ(1), Coord::BogiePitch(1), -board_x),
+                            };
+                            two_point_response(
                                 &m,
                                 &config.observer,
                                 board_x,
-                                floor_x,
+                                point,
                                 v,
                                 bin_hz,
                                 kernel,
@@ -297,6 +316,7 @@ pub fn rows(
     let forward = match second {
         Second::Tilt => nominal.forward_bands,
         Second::Carbody => CARBODY_BANDS,
+        Second::BogieRear => railmon_core::health::suspension::spectral::BANDS,
     };
     let speeds: Vec<f64> = speeds_kmh.iter().map(|k| k / 3.6).collect();
     let kernel = hann_power_kernel(SEGMENT, 10, 45);
@@ -445,7 +465,8 @@ mod tests {
         let bogie_1 = 0.5 * (healthy.wheel_x[0] + healthy.wheel_x[1]);
         let change = |floor_x: f64| {
             let floor = |m: &Vertical6| {
-                carbody_response(m, &prior, 0.95, floor_x, 40.0 / 3.6, 250.0 / 256.0, &kernel)
+                let point = (Coord::CarbodyZ, Coord::CarbodyPitch, floor_x);
+                two_point_response(m, &prior, 0.95, point, 40.0 / 3.6, 250.0 / 256.0, &kernel)
                     .unwrap()
             };
             let (h, b) = (floor(&healthy), floor(&broken));
