@@ -37,36 +37,36 @@ pub fn workspace_root() -> PathBuf {
         .to_path_buf()
 }
 
-/// Builds the firmware binaries once per process into `target_dir`, and
-/// returns the directory holding the ELFs. Panics, saying why, on failure.
-pub fn build_firmware(target_dir: &Path) -> PathBuf {
-    let root = workspace_root();
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.current_dir(&root)
+/// Runs `cargo build --profile firmware --target thumbv7em-none-eabihf`
+/// with `args` into `target_dir` (`what` names it in the failure's message).
+/// Panics, saying why, on failure.
+fn build_for_target(target_dir: &Path, args: &[&str], what: &str) {
+    let out = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()))
+        .current_dir(workspace_root())
         .env("CARGO_TARGET_DIR", target_dir)
-        .args([
-            "build",
-            "-p",
-            "railmon-firmware",
-            "--profile",
-            "firmware",
-            "--target",
-            TARGET,
-        ]);
-    for bin in BINS {
-        cmd.args(["--bin", bin]);
-    }
-    let out = cmd
+        .env_remove("RAILMON_BOARD_LINE")
+        .args(["build", "--profile", "firmware", "--target", TARGET])
+        .args(args)
         .stdin(Stdio::null())
         .output()
-        .expect("run cargo to build the firmware");
+        .unwrap_or_else(|e| panic!("run cargo to build {what}: {e}"));
     assert!(
         out.status.success(),
-        "building the firmware for {TARGET} failed ({}); is the target \
+        "building {what} for {TARGET} failed ({}); is the target \
          installed (`rustup target add {TARGET}`)?\n{}",
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
+}
+
+/// Builds the firmware binaries once per process into `target_dir`, and
+/// returns the directory holding the ELFs. Panics, saying why, on failure.
+pub fn build_firmware(target_dir: &Path) -> PathBuf {
+    let mut args = vec!["-p", "railmon-firmware"];
+    for bin in BINS {
+        args.extend(["--bin", bin]);
+    }
+    build_for_target(target_dir, &args, "the firmware");
     target_dir.join(TARGET).join("firmware")
 }
 
@@ -74,28 +74,10 @@ pub fn build_firmware(target_dir: &Path) -> PathBuf {
 /// `firmware` profile), built into `target_dir`: the ELF that is flashed,
 /// whose size the flash budget is about. Panics, saying why, on failure.
 pub fn build_board(target_dir: &Path) -> PathBuf {
-    let mut cmd = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cmd.current_dir(workspace_root())
-        .env("CARGO_TARGET_DIR", target_dir)
-        .env_remove("RAILMON_BOARD_LINE")
-        .args([
-            "build",
-            "-p",
-            "railmon-board-stm32f4",
-            "--profile",
-            "firmware",
-            "--target",
-            TARGET,
-        ]);
-    let out = cmd
-        .stdin(Stdio::null())
-        .output()
-        .expect("run cargo to build the board's firmware");
-    assert!(
-        out.status.success(),
-        "building the board's firmware for {TARGET} failed ({})\n{}",
-        out.status,
-        String::from_utf8_lossy(&out.stderr)
+    build_for_target(
+        target_dir,
+        &["-p", "railmon-board-stm32f4"],
+        "the board's firmware",
     );
     target_dir
         .join(TARGET)

@@ -332,19 +332,10 @@ pub fn run(
             // RK4 substeps, the rail inputs moving with the vehicle.
             let step = period / hertz_sub as f64;
             let at = |t: f64| wheel_inputs::<W, U>(&plant.wheel_x, &rail, pos + v * t, v);
-            let axpy = |x: &[f64; S], a: f64, d: &[f64; S]| -> [f64; S] {
-                core::array::from_fn(|i| x[i] + a * d[i])
-            };
             for j in 0..hertz_sub {
                 let t0 = j as f64 * step;
                 let (u0, um, u1) = (at(t0), at(t0 + 0.5 * step), at(t0 + step));
-                let k1 = h.derivative(&x, &u0);
-                let k2 = h.derivative(&axpy(&x, 0.5 * step, &k1), &um);
-                let k3 = h.derivative(&axpy(&x, 0.5 * step, &k2), &um);
-                let k4 = h.derivative(&axpy(&x, step, &k3), &u1);
-                x = core::array::from_fn(|i| {
-                    x[i] + step / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-                });
+                x = h.rk4_step(&x, step, [&u0, &um, &u1]);
             }
         }
         // The plant's own steps to the next sample, inputs held over each.

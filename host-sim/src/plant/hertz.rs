@@ -145,6 +145,16 @@ impl HertzPlant {
         dx
     }
 
+    /// One classical RK4 step of `h` from `x`, with the rail inputs at the
+    /// step's start, middle and end.
+    pub fn rk4_step(&self, x: &[f64; S], h: f64, [u0, um, u1]: [&[f64; U]; 3]) -> [f64; S] {
+        let k1 = self.derivative(x, u0);
+        let k2 = self.derivative(&axpy(x, 0.5 * h, &k1), um);
+        let k3 = self.derivative(&axpy(x, 0.5 * h, &k2), um);
+        let k4 = self.derivative(&axpy(x, h, &k3), u1);
+        core::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
     /// Substeps per step of `dt` for `h ω_max ≤ h_omega`.
     pub fn substeps(&self, dt: f64, h_omega: f64) -> usize {
         ((dt * self.omega_max / h_omega).ceil() as usize).max(1)
@@ -213,13 +223,7 @@ pub fn run_hertz_with(
             let s_mid = spec.speed.advance(s, 0.5 * h);
             let s_end = spec.speed.advance(s, h);
             let (u0, um, u1) = (inputs(s), inputs(s_mid), inputs(s_end));
-            let k1 = plant.derivative(&x, &u0);
-            let k2 = plant.derivative(&axpy(&x, 0.5 * h, &k1), &um);
-            let k3 = plant.derivative(&axpy(&x, 0.5 * h, &k2), &um);
-            let k4 = plant.derivative(&axpy(&x, h, &k3), &u1);
-            x = core::array::from_fn(|i| {
-                x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-            });
+            x = plant.rk4_step(&x, h, [&u0, &um, &u1]);
             s = s_end;
         }
     }
