@@ -66,6 +66,20 @@ struct Outcome {
     samples: u32,
 }
 
+/// The board's start-up on `spi`: the driver initialised and self-tested,
+/// playback started, the loop and a reporter on the baked design.
+fn started<'s, D: embedded_hal::delay::DelayNs>(
+    spi: &'s ReplaySpi<'s>,
+    delay: D,
+) -> (SensorLoop<&'s ReplaySpi<'s>, D>, Reporter<'static>) {
+    let config = Config::new(Range::G8, OutputDataRate::Hz1000);
+    let mut driver = Adxl355::new(spi, delay, config);
+    driver.init().unwrap();
+    driver.self_test(&SelfTestConfig::default()).unwrap();
+    spi.start();
+    (SensorLoop::new(driver), Reporter::new(&DESIGN).unwrap())
+}
+
 fn run(bytes: &[u8], faults: &[Fault]) -> Outcome {
     run_on(bytes, faults, None)
 }
@@ -82,16 +96,10 @@ fn run_with(
 ) -> Outcome {
     let rec = Recording::parse(bytes).unwrap();
     let spi = ReplaySpi::new(rec).with_faults(faults).unwrap();
-    let config = Config::new(Range::G8, OutputDataRate::Hz1000);
-    let mut driver = Adxl355::new(&spi, NoDelay, config);
-    driver.init().unwrap();
-    driver.self_test(&SelfTestConfig::default()).unwrap();
-    spi.start();
-    let mut reporter = Reporter::new(&DESIGN).unwrap();
+    let (mut sensor, mut reporter) = started(&spi, NoDelay);
     if let Some(l) = line {
         reporter.set_line(l, learnt);
     }
-    let mut sensor = SensorLoop::new(driver);
     let mut stamps = ReplayStamps(&spi);
     let mut dog = CountingWatchdog::default();
     let mut frames = Vec::new();
@@ -382,13 +390,7 @@ fn run_clocked(bytes: &[u8], faults: &[Fault], step_ns: u64) -> (Vec<FrameBody>,
         .with_faults(faults)
         .unwrap()
         .with_clock(&clock);
-    let config = Config::new(Range::G8, OutputDataRate::Hz1000);
-    let mut driver = Adxl355::new(&spi, ClockDelay(&now_ns), config);
-    driver.init().unwrap();
-    driver.self_test(&SelfTestConfig::default()).unwrap();
-    spi.start();
-    let mut reporter = Reporter::new(&DESIGN).unwrap();
-    let mut sensor = SensorLoop::new(driver);
+    let (mut sensor, mut reporter) = started(&spi, ClockDelay(&now_ns));
     let mut stamps = ReplayStamps(&spi);
     let mut frames = Vec::new();
     let mut most = 0;
