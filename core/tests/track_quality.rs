@@ -343,7 +343,7 @@ fn dip(depth: f64) -> impl Fn(f64) -> f64 {
     }
 }
 
-/// The causal D1's alert (the zero-phase one is in track_zero_phase.rs).
+/// The causal D1's alert (the zero-phase one is in track_ideal_d1.rs).
 #[test]
 fn alert_on_6mm_dip_not_on_2mm() {
     let mut t = tq();

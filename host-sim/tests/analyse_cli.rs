@@ -278,7 +278,7 @@ fn any_rate_the_monitor_takes_is_analysed_at_its_own_rate() {
 /// A board recording analysed gives what the board's loop reports of it
 /// (`railmon replay`): every event the board sent is among the analysis's,
 /// at the same time and place; the analysis also reports what the board
-/// holds at the end of its recording (the zero-phase sections' lookahead).
+/// holds at the end of its recording (the zero-phase sections' last 860 m).
 #[test]
 fn a_board_recording_analysed_gives_what_the_board_reports() {
     let dir = tempfile::tempdir().unwrap();

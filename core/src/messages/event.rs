@@ -43,7 +43,7 @@ pub enum EventKind {
         /// The limit it exceeded, m.
         limit_m: f32,
         /// Found in the zero-phase D1 of EN 13848-1 (reported once its
-        /// lookahead is in), else in the causal D1 (at once).
+        /// far end is in, 860 m on), else in the causal D1 (at once).
         zero_phase: bool,
     },
     /// Statistics of the D1-band (3-25 m wavelength) irregularity over one

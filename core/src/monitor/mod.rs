@@ -32,7 +32,7 @@
 //! gravity on z and a little noise (a reading that never changes is a stuck
 //! sensor). The monitor learns the biases over [`BIAS_WARMUP_S`], then
 //! estimates at the observer rate. Track sections are reported from the
-//! zero-phase D1, once its lookahead is in: at the end of this short run
+//! zero-phase D1, once its far end (860 m on) is in: at the end of this short run
 //! [`Monitor::finish`] reports the one complete 25 m section, as level as
 //! the rail was, and flagged settling (a run this short is all edges).
 //! Every suspension element has a verdict from the start: here, after
@@ -68,7 +68,11 @@
 //!         events.push(event.kind);
 //!     }
 //! }
-//! monitor.finish(5.0);
+//! while monitor.finish(5.0) {
+//!     while let Some(event) = monitor.pop_event() {
+//!         events.push(event.kind);
+//!     }
+//! }
 //! while let Some(event) = monitor.pop_event() {
 //!     events.push(event.kind);
 //! }
@@ -422,13 +426,22 @@ impl<'d> Monitor<'d> {
     }
 
     /// Ends the run at `t`: the track analysis' zero-phase D1 still held
-    /// for its lookahead is reported with what there is (its sections
-    /// flagged settling). For a recording's or a simulation's end; a board
-    /// never ends.
-    pub fn finish(&mut self, t: f64) {
-        self.track.finish();
+    /// for its far end is reported with what there is (its last sections
+    /// flagged settling), as many events as the queue takes: `true` while
+    /// more are to come (take the events and call again). For a
+    /// recording's or a simulation's end; a board never ends.
+    pub fn finish(&mut self, t: f64) -> bool {
         let origin = *self.track_origin_m.get_or_insert(self.distance_m);
-        self.drain_track(t, origin);
+        loop {
+            let more = self.track.finish();
+            self.drain_track(t, origin);
+            if !more {
+                return false;
+            }
+            if EVENT_CAPACITY - self.events.len() < crate::track::EVENT_QUEUE_CAPACITY {
+                return true;
+            }
+        }
     }
 
     /// The next queued event, oldest first.
@@ -1119,6 +1132,24 @@ mod tests {
     /// for every event): no section is placed beyond the distance the
     /// monitor has run. Taking the outage as unknown, the analysis bridged
     /// it by the trapezoid of the speeds at its two ends, 200 m ahead.
+    /// The sections' largest end so far, which is never beyond the
+    /// monitor's distance.
+    fn take_sections(monitor: &mut Monitor, last_end: &mut f64) {
+        while let Some(e) = monitor.pop_event() {
+            if let EventKind::Section {
+                start_m, length_m, ..
+            } = e.kind
+            {
+                *last_end = last_end.max(start_m + f64::from(length_m));
+                assert!(
+                    *last_end <= monitor.distance_m(),
+                    "a section ends at {last_end} m, the monitor has run {} m",
+                    monitor.distance_m()
+                );
+            }
+        }
+    }
+
     #[test]
     fn track_sections_keep_the_monitors_odometry_through_a_speed_outage() {
         use crate::messages::sample::{Sample, Validity};
@@ -1145,20 +1176,14 @@ mod tests {
                 carbody_z_m_s2: None,
             };
             monitor.push(&sample);
-            while let Some(e) = monitor.pop_event() {
-                if let EventKind::Section {
-                    start_m, length_m, ..
-                } = e.kind
-                {
-                    last_end = last_end.max(start_m + f64::from(length_m));
-                    assert!(
-                        last_end <= monitor.distance_m(),
-                        "a section ends at {last_end} m, the monitor has run {} m",
-                        monitor.distance_m()
-                    );
-                }
-            }
+            take_sections(&mut monitor, &mut last_end);
         }
+        // (The zero-phase D1 waits 860 m for its far end: the run's end
+        // reports it.)
+        while monitor.finish(80.0) {
+            take_sections(&mut monitor, &mut last_end);
+        }
+        take_sections(&mut monitor, &mut last_end);
         // It ran 80 s at 11.1 m/s, 18 s of them blind to the odometry.
         let run = monitor.distance_m();
         assert!((run - 62.0 * speed).abs() < 2.0, "{run} m");

@@ -85,10 +85,10 @@
 //! caller drains with [`TrackQuality::pop_event`]; when it is full, new events
 //! are dropped and counted. Nothing allocates.
 
-mod zero_phase;
+mod ideal_d1;
 
-use zero_phase::ZeroPhase;
-pub use zero_phase::{ZERO_PHASE_CAPACITY, ZERO_PHASE_MARGIN_M};
+use ideal_d1::{IdealD1, RATIO_MAX};
+pub use ideal_d1::{LONG_HALF as IDEAL_D1_LONG_HALF, SHORT_HALF_M as IDEAL_D1_SHORT_HALF_M};
 
 use core::f64::consts::{PI, SQRT_2};
 use core::fmt;
@@ -104,16 +104,43 @@ pub const MAX_SAMPLES_PER_PUSH: usize = 32;
 /// Capacity of the event queue (section reports and alerts).
 pub const EVENT_QUEUE_CAPACITY: usize = 32;
 
-/// Smallest accepted distance step, m: the zero-phase pass's lookahead
-/// ([`ZERO_PHASE_MARGIN_M`]) must leave a quarter of its buffer.
+/// Smallest accepted distance step, m: the zero-phase D1's short stage
+/// holds [`IDEAL_D1_SHORT_HALF_M`] each side at it.
 pub const MIN_STEP_M: f64 = 0.25;
 
 /// Largest accepted ratio of the long band-edge wavelength to the step (the
 /// high-pass poles approach 1 as it grows; `f32` conditioning).
 pub const MAX_WAVELENGTH_STEPS: f64 = 4000.0;
 
-/// Final zero-phase values reported per [`TrackQuality::push`] at most.
-pub const ZERO_PHASE_REPORTS_PER_PUSH: usize = 8;
+/// The zero-phase D1's first and last metres of a stretch are flagged
+/// settling: the point reflection that stands in for the rail beyond an
+/// end rings there (measured: docs/validation/track-quality.md).
+pub const IDEAL_D1_EDGE_M: f64 = 200.0;
+
+/// Longest hole in a stretch that the zero-phase D1 bridges, m: a stop (the
+/// crawl, the standstill and the estimate's resettling), a short blind
+/// stretch. A longer one ends the stretch.
+pub const IDEAL_D1_BRIDGE_M: f64 = 80.0;
+
+/// The zero-phase D1 within this of a bridged hole is flagged settling, m:
+/// the bridge is a guess and the estimate after a restart is poorer.
+pub const IDEAL_D1_HOLE_M: f64 = 25.0;
+
+/// Length over which the slopes each side of a hole are taken, m.
+const BRIDGE_SLOPE_M: f64 = 5.0;
+
+/// Most values held after a hole for its far slope.
+const RESUME_CAPACITY: usize = 20;
+
+/// Most bridged holes a stretch's pending D1 may hold (a stop every 100 m
+/// over the zero-phase D1's lag).
+const HOLE_CAPACITY: usize = 12;
+
+/// Most steps of the zero-phase D1's filtering per push (about 8 k
+/// instructions each on a Cortex-M4F): a steady run needs one per coarse
+/// metre, a bridge's backlog and a stretch's end (its last 860 m) come out
+/// over some pushes.
+const IDEAL_STEPS_PER_PUSH: usize = 8;
 
 /// The first metres of a stretch are flagged settling: the causal
 /// band-pass's start transient (primed for a constant, not for a slope)
@@ -226,8 +253,10 @@ pub struct SectionStats {
     pub samples: u32,
     /// From the zero-phase D1 (EN 13848-1), else the causal one.
     pub zero_phase: bool,
-    /// Some of it is not trustworthy yet: the estimate was settling, the
-    /// band-pass starting, or (zero-phase) its lookahead cut short.
+    /// Some of it is not trustworthy: the estimate was settling or the
+    /// band-pass starting (causal); within [`IDEAL_D1_EDGE_M`] of a
+    /// stretch's end or [`IDEAL_D1_HOLE_M`] of a bridged hole
+    /// (zero-phase).
     pub settling: bool,
 }
 
@@ -241,8 +270,8 @@ pub struct Alert {
     pub peak_m: f32,
     /// The configured limit, m.
     pub limit_m: f32,
-    /// Found in the zero-phase D1 (reported once its lookahead is in),
-    /// else in the causal one (at once).
+    /// Found in the zero-phase D1 (reported once its far end is in, some
+    /// 860 m on), else in the causal one (at once).
     pub zero_phase: bool,
 }
 
@@ -484,11 +513,6 @@ impl Bounds {
     }
 }
 
-/// The zero-phase pass's lookahead at `step_m`, samples.
-fn margin_samples(step_m: f64) -> usize {
-    libm::ceil(ZERO_PHASE_MARGIN_M / step_m) as usize
-}
-
 /// Section index of attributed position `at` for length `len` (saturating).
 fn section_index(at: f64, len: f64) -> u64 {
     libm::floor(at / len) as u64
@@ -524,7 +548,7 @@ impl TrackDesign {
         if !(fin(c.step_m) && c.step_m >= MIN_STEP_M && c.step_m <= c.short_wavelength_m / 4.0) {
             return Err(TrackConfigError::StepOutOfRange);
         }
-        if margin_samples(c.step_m) > ZERO_PHASE_CAPACITY * 3 / 4 {
+        if !IdealD1::fits(c.step_m) {
             return Err(TrackConfigError::StepOutOfRange);
         }
         if c.long_wavelength_m / c.step_m > MAX_WAVELENGTH_STEPS {
@@ -568,13 +592,15 @@ pub struct TrackQuality {
     lp: Biquad,
     delay_m: f64,
     /// Section statistics of the causal D1 (`[0]`) and the zero-phase one
-    /// (`[1]`), and the alert state of each.
+    /// (`[1]`, from [`IdealD1`]), and the alert state of each.
     sections: [[Option<SectionAcc>; MAX_SECTION_SCALES]; 2],
     alert_len: f64,
     alert_section: [Option<u64>; 2],
     alert_inside: [Bounds; 2],
     alerted: [bool; 2],
-    zero_phase: ZeroPhase,
+    ideal: IdealD1,
+    /// Bridging the zero-phase D1's stretch over holes.
+    bridge: Bridge,
     /// The caller says its estimate is settling ([`Self::set_settling`]).
     settling: bool,
     /// Grid position where the current stretch started, m.
@@ -618,7 +644,8 @@ impl TrackQuality {
             alert_section: [None; 2],
             alert_inside: [Bounds::NONE; 2],
             alerted: [false; 2],
-            zero_phase: ZeroPhase::new(margin_samples(c.step_m), design.high_pass, design.low_pass),
+            ideal: IdealD1::new(c.step_m),
+            bridge: Bridge::default(),
             settling: false,
             stretch_start_m: 0.0,
             prev: None,
@@ -707,7 +734,8 @@ impl TrackQuality {
         self.alert_section = [None; 2];
         self.alert_inside = [Bounds::NONE; 2];
         self.alerted = [false; 2];
-        self.zero_phase.clear();
+        self.ideal.clear();
+        self.bridge = Bridge::default();
         self.settling = false;
         self.stretch_start_m = 0.0;
         self.prev = None;
@@ -724,6 +752,7 @@ impl TrackQuality {
     /// interpolation across it and the band-pass primed again after it.
     pub fn break_stretch(&mut self) {
         self.break_pending = true;
+        self.bridge.broken = true;
     }
 
     /// Whether the values pushed from now on are of a settling estimate
@@ -732,14 +761,25 @@ impl TrackQuality {
         self.settling = settling;
     }
 
-    /// Ends the stretch: the zero-phase D1 held is made final with the
-    /// lookahead there is (its last [`ZERO_PHASE_MARGIN_M`] flagged
-    /// settling) and its sections reported; the next value starts a new
-    /// stretch. For the end of a run; a break or a stop does it by itself.
-    pub fn finish(&mut self) {
+    /// Ends the stretch: the zero-phase D1 still held is computed with the
+    /// rail beyond the end reflected (its last [`IDEAL_D1_EDGE_M`] flagged
+    /// settling) and its sections queued, as many as the queue takes:
+    /// `true` while more are to come (take the events and call again). The
+    /// next value starts a new stretch. For the end of a run (a board never
+    /// ends; a hole longer than [`IDEAL_D1_BRIDGE_M`] ends a stretch a few
+    /// steps a push).
+    pub fn finish(&mut self) -> bool {
         let mut out = TrackOutput::default();
-        self.end_zero_phase(&mut out);
+        if !self.ideal.flushing() {
+            self.end_ideal(&mut out);
+        }
+        // One step queues at most four values' sections and alerts.
+        let room = RATIO_MAX * (MAX_SECTION_SCALES + 1);
+        while self.ideal.flushing() && EVENT_QUEUE_CAPACITY - self.events.len() >= room {
+            self.step_ideal(&mut out);
+        }
         self.break_pending = true;
+        self.ideal.flushing()
     }
 
     /// The vehicle ran on at `speed_m_s` to `time_s` without a value for
@@ -757,11 +797,6 @@ impl TrackQuality {
         if !(speed_m_s.is_finite() && speed_m_s <= MAX_SPEED_M_S && dt > 0.0) {
             return;
         }
-        // (The stretch ends here: its sections need not wait for the train.)
-        if self.zero_phase.len() > 0 {
-            let mut out = TrackOutput::default();
-            self.end_zero_phase(&mut out);
-        }
         let v = speed_m_s.max(0.0);
         let s1 = s0 + 0.5 * (f64::from(v0) + f64::from(v)) * dt;
         self.prev = Some((time_s, v, s1, x0));
@@ -772,6 +807,9 @@ impl TrackQuality {
             self.next_mark = last.saturating_add(1);
         }
         self.break_pending = true;
+        let mut out = TrackOutput::default();
+        self.miss_ideal(self.next_mark, &mut out);
+        self.catch_up(&mut out);
     }
 
     /// Feeds one time sample; events go to the queue.
@@ -817,6 +855,7 @@ impl TrackQuality {
         // Last grid mark at or before s1 (saturating conversion).
         let last = libm::floor(s1 / step) as u64;
         if last < self.next_mark {
+            self.catch_up(&mut out);
             if broken {
                 self.counters.gaps = self.counters.gaps.saturating_add(1);
                 self.prime_pending = true;
@@ -829,6 +868,8 @@ impl TrackQuality {
             self.counters.gap_samples = self.counters.gap_samples.saturating_add(sat32(marks));
             self.next_mark = last.saturating_add(1);
             self.prime_pending = true;
+            self.miss_ideal(self.next_mark, &mut out);
+            self.catch_up(&mut out);
             return out;
         }
         let span = s1 - s0; // > 0 here: a mark was crossed
@@ -844,10 +885,6 @@ impl TrackQuality {
             }
             self.next_mark += 1;
         }
-        // The zero-phase values a pass made final, a few a push: a pass
-        // makes 120 final at once, whose accounting would not fit in one
-        // sample period on a board.
-        self.report_zero_phase(ZERO_PHASE_REPORTS_PER_PUSH, &mut out);
         if self.next_mark <= last {
             let skipped = (last - self.next_mark).saturating_add(1);
             self.counters.overflow_samples = self
@@ -856,7 +893,9 @@ impl TrackQuality {
                 .saturating_add(sat32(skipped));
             self.next_mark = last.saturating_add(1);
             self.prime_pending = true;
+            self.miss_ideal(self.next_mark, &mut out);
         }
+        self.catch_up(&mut out);
         out
     }
 
@@ -884,8 +923,6 @@ impl TrackQuality {
     ) {
         let d1 = if self.prime_pending {
             self.prime_pending = false;
-            // A new stretch: the last one's zero-phase D1 is made final.
-            self.end_zero_phase(out);
             self.stretch_start_m = grid;
             let y = self.hp.prime(raw);
             self.lp.prime(y)
@@ -915,31 +952,197 @@ impl TrackQuality {
         let settling = self.settling || grid - self.stretch_start_m < STRETCH_SETTLE_M;
         self.account(CAUSAL, d1, at, settling, out);
         let mark = libm::round(grid / self.config.step_m) as u64;
-        if self.zero_phase.hold(mark, d1, settling) {
-            // (What the last pass made final is long reported by now: a
-            // pass makes room for 30 m of values at the default step.)
-            self.report_zero_phase(usize::MAX, out);
-            self.zero_phase.backward(false);
+        self.take_ideal(mark, raw, out);
+    }
+
+    /// The zero-phase D1's share of grid value `raw` at `mark`: fed, held
+    /// after a hole until the bridge over it is known, or (the estimate
+    /// settling, the stretch ending) left out as a hole.
+    fn take_ideal(&mut self, mark: u64, raw: f32, out: &mut TrackOutput) {
+        if self.ideal.flushing() {
+            return; // the next stretch starts when this one is out
         }
-    }
-
-    /// Makes every zero-phase value held final and reports it.
-    fn end_zero_phase(&mut self, out: &mut TrackOutput) {
-        self.report_zero_phase(usize::MAX, out);
-        self.zero_phase.backward(true);
-        self.report_zero_phase(usize::MAX, out);
-        self.zero_phase.clear();
-    }
-
-    /// Reports up to `n` final zero-phase values.
-    fn report_zero_phase(&mut self, n: usize, out: &mut TrackOutput) {
-        for _ in 0..n {
-            let Some((mark, z, settling)) = self.zero_phase.next_final() else {
-                break;
+        if self.settling {
+            self.miss_ideal(mark.saturating_add(1), out);
+            return;
+        }
+        if self.ideal.idle() {
+            self.bridge = Bridge {
+                first: mark,
+                ..Bridge::default()
             };
-            let at = mark as f64 * self.config.step_m;
-            self.account(ZERO_PHASE, z, at, settling, out);
+            self.feed_ideal(raw, out);
+            return;
         }
+        let next = self.bridge.first + u64::from(self.ideal.fed());
+        if self.bridge.hole_from.is_none() && (mark != next || self.bridge.broken) {
+            self.bridge.hole_from = Some(next);
+        }
+        if self.bridge.hole_from.is_none() {
+            self.feed_ideal(raw + self.bridge.offset, out);
+            return;
+        }
+        if self.hole_too_long(mark) {
+            self.end_ideal(out);
+            return;
+        }
+        let b = &mut self.bridge;
+        if b.resume_first + b.resume.len() as u64 != mark {
+            b.resume.clear();
+        }
+        if b.resume.is_empty() {
+            b.resume_first = mark;
+        }
+        // (Never full here: it is bridged when it has `needed` values.)
+        let _ = b.resume.push(raw);
+        if b.resume.len() > self.slope_marks() {
+            self.bridge_hole(out);
+        }
+    }
+
+    /// Marks before `upto` were not fed: a hole in the zero-phase D1's
+    /// stretch, ended when it grows beyond [`IDEAL_D1_BRIDGE_M`].
+    fn miss_ideal(&mut self, upto: u64, out: &mut TrackOutput) {
+        if self.ideal.idle() || self.ideal.flushing() {
+            return;
+        }
+        let next = self.bridge.first + u64::from(self.ideal.fed());
+        if upto > next && self.bridge.hole_from.is_none() {
+            self.bridge.hole_from = Some(next);
+        }
+        if self.bridge.hole_from.is_some() {
+            let r = &self.bridge;
+            if r.resume_first + r.resume.len() as u64 != upto {
+                self.bridge.resume.clear();
+            }
+            if self.hole_too_long(upto) {
+                self.end_ideal(out);
+            }
+        }
+    }
+
+    /// Whether the hole reaches past its longest bridge at `mark`.
+    fn hole_too_long(&self, mark: u64) -> bool {
+        let last = self.bridge.first + u64::from(self.ideal.last());
+        (mark.saturating_sub(last) as f64) * self.config.step_m > IDEAL_D1_BRIDGE_M
+    }
+
+    /// Values over which a bridge's slopes are taken.
+    fn slope_marks(&self) -> usize {
+        (libm::round(BRIDGE_SLOPE_M / self.config.step_m) as usize).clamp(1, RESUME_CAPACITY - 1)
+    }
+
+    /// Fills the hole before the held values with a cubic (Hermite) from the
+    /// level and slope before it to those after, the values after it
+    /// lifted, when the estimate restarted in it, to continue the level
+    /// (the level is not observable, so the trapezoid of the two slopes
+    /// over the hole is the best guess), and feeds it all.
+    #[inline(never)]
+    fn bridge_hole(&mut self, out: &mut TrackOutput) {
+        let step = self.config.step_m as f32;
+        let a = self.ideal.last();
+        let y0 = self.ideal.value(a);
+        let n = (self.slope_marks() as u32).min(a);
+        let s0 = if n > 0 {
+            (y0 - self.ideal.value(a - n)) / (n as f32 * step)
+        } else {
+            0.0
+        };
+        let b = &self.bridge;
+        let held = b.resume.len();
+        if held < 2 || self.bridge.holes.is_full() {
+            // Too little to bridge with, or too many bridges in flight.
+            self.end_ideal(out);
+            return;
+        }
+        let s1 = (b.resume[held - 1] - b.resume[0]) / ((held - 1) as f32 * step);
+        let gap = b.resume_first - (b.first + u64::from(a));
+        let span = gap as f32 * step;
+        let offset = if b.broken {
+            y0 + 0.5 * (s0 + s1) * span - b.resume[0]
+        } else {
+            b.offset
+        };
+        let y1 = b.resume[0] + offset;
+        for k in 1..gap {
+            let t = k as f32 / gap as f32;
+            let (t2, t3) = (t * t, t * t * t);
+            let v = (2.0 * t3 - 3.0 * t2 + 1.0) * y0
+                + (t3 - 2.0 * t2 + t) * span * s0
+                + (3.0 * t2 - 2.0 * t3) * y1
+                + (t3 - t2) * span * s1;
+            self.feed_ideal(v, out);
+        }
+        let resume = core::mem::take(&mut self.bridge.resume);
+        let a_i = a;
+        let b_i = a.saturating_add(sat32(gap));
+        let _ = self.bridge.holes.push_back((a_i, b_i));
+        self.bridge.offset = offset;
+        self.bridge.broken = false;
+        self.bridge.hole_from = None;
+        for x in resume {
+            self.feed_ideal(x + offset, out);
+        }
+    }
+
+    /// Feeds one value of the stretch (filtered by [`Self::catch_up`]).
+    fn feed_ideal(&mut self, x: f32, out: &mut TrackOutput) {
+        while self.ideal.full() {
+            self.step_ideal(out);
+        }
+        self.ideal.feed(x);
+    }
+
+    /// The zero-phase D1's filtering, a few steps a push: one a value in a
+    /// steady run, the backlog of a bridge over some pushes, the end of a
+    /// stretch ([`IDEAL_STEPS_PER_PUSH`]).
+    fn catch_up(&mut self, out: &mut TrackOutput) {
+        for _ in 0..IDEAL_STEPS_PER_PUSH {
+            if !self.ideal.busy() {
+                break;
+            }
+            self.step_ideal(out);
+        }
+    }
+
+    /// Ends the zero-phase D1's stretch (a short held tail bridged first is
+    /// not: it is left out); its last values come out of [`Self::flush_ideal`].
+    fn end_ideal(&mut self, _out: &mut TrackOutput) {
+        self.bridge.resume.clear();
+        self.bridge.hole_from = None;
+        self.ideal.end();
+    }
+
+    /// One step of the zero-phase D1; its outputs to the sections.
+    fn step_ideal(&mut self, out: &mut TrackOutput) {
+        for (i, d1) in self.ideal.step() {
+            let settling = self.ideal_settling(i);
+            let at = (self.bridge.first + u64::from(i)) as f64 * self.config.step_m;
+            self.account(ZERO_PHASE, d1, at, settling, out);
+        }
+    }
+
+    /// Whether the zero-phase D1 at index `i` of the stretch is flagged:
+    /// near its ends or a bridged hole.
+    fn ideal_settling(&mut self, i: u32) -> bool {
+        let step = self.config.step_m;
+        let edge = libm::ceil(IDEAL_D1_EDGE_M / step) as u32;
+        let near = libm::ceil(IDEAL_D1_HOLE_M / step) as u32;
+        while let Some(&(_, b)) = self.bridge.holes.front() {
+            if b.saturating_add(near) < i {
+                self.bridge.holes.pop_front();
+            } else {
+                break;
+            }
+        }
+        let ended = self.ideal.flushing() && self.ideal.last() - i < edge;
+        i < edge
+            || ended
+            || self
+                .bridge
+                .holes
+                .iter()
+                .any(|&(a, b)| i.saturating_add(near) >= a && i <= b.saturating_add(near))
     }
 
     /// Adds the D1 value `x` at `at` of `family` ([`CAUSAL`] or
@@ -991,6 +1194,26 @@ impl TrackQuality {
             );
         }
     }
+}
+
+/// The zero-phase D1's stretch over holes (see [`TrackQuality::bridge_hole`]).
+#[derive(Clone, Debug, Default)]
+struct Bridge {
+    /// Grid mark of the stretch's value 0.
+    first: u64,
+    /// Level added to the estimate since the last restart bridged.
+    offset: f32,
+    /// First mark not fed since the last value fed.
+    hole_from: Option<u64>,
+    /// The estimate restarted (its level jumped) since the last value fed.
+    broken: bool,
+    /// Values after a hole, held for the slope there, from grid mark
+    /// `resume_first`.
+    resume: heapless::Vec<f32, RESUME_CAPACITY>,
+    resume_first: u64,
+    /// Bridged holes still in reach of the values to come (stretch indices
+    /// of the values each side).
+    holes: Deque<(u32, u32), HOLE_CAPACITY>,
 }
 
 /// The section families of [`TrackQuality`].

@@ -385,11 +385,17 @@ pub fn run(
             on_progress(k as f64 / steps as f64);
         }
     }
-    // The end of the ride: the zero-phase D1 held for its lookahead is
+    // The end of the ride: the zero-phase D1 held for its far end is
     // reported.
-    monitor.finish((samples as f64 - 1.0).max(0.0) * period);
-    while let Some(ev) = monitor.pop_event() {
-        events.push(ev);
+    let end = (samples as f64 - 1.0).max(0.0) * period;
+    loop {
+        let more = monitor.finish(end);
+        while let Some(ev) = monitor.pop_event() {
+            events.push(ev);
+        }
+        if !more {
+            break;
+        }
     }
     if s.stops.is_some() && drive.run_m <= s.distance_m {
         return Err(Failure::Other(format!(

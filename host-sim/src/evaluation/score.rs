@@ -177,17 +177,15 @@ pub fn compare_d1(run: &RunOutput, config: &TrackConfig) -> D1Comparison {
     D1Comparison { pairs, peaks }
 }
 
-/// The zero-phase 100 m sections' peaks and settling flags `q` reported.
-fn zero_phase_peaks(q: &mut TrackQuality) -> Vec<(f32, bool)> {
-    let mut v = Vec::new();
+/// The zero-phase 100 m sections `q` reported (start, peak, settling), to `v`.
+fn zero_phase_peaks(q: &mut TrackQuality, v: &mut Vec<(f64, f32, bool)>) {
     while let Some(ev) = q.pop_event() {
         if let TrackEvent::Section(s) = ev {
             if s.zero_phase && (s.length_m - 100.0).abs() < 1e-9 {
-                v.push((s.peak_m, s.settling));
+                v.push((s.start_m, s.peak_m, s.settling));
             }
         }
     }
-    v
 }
 
 fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f32, bool)>) {
@@ -195,7 +193,7 @@ fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f
         return (Vec::new(), Vec::new());
     };
     let mut pairs = Vec::new();
-    let mut peaks = Vec::new();
+    let (mut e_peaks, mut t_peaks) = (Vec::new(), Vec::new());
     let mut e_buf = Vec::new();
     let mut t_buf = Vec::new();
     // As the monitor's own analysis: tracked steps only (measured, fast enough), and a new stretch
@@ -227,21 +225,27 @@ fn d1_pairs(points: &[Point], config: &TrackConfig) -> (Vec<D1Pair>, Vec<(f32, f
                 truth: f64::from(t.d1_m),
             });
         }
-        for ((a, settling), (b, _)) in zero_phase_peaks(&mut est)
-            .into_iter()
-            .zip(zero_phase_peaks(&mut tru))
-        {
-            peaks.push((a, b, settling));
+        zero_phase_peaks(&mut est, &mut e_peaks);
+        zero_phase_peaks(&mut tru, &mut t_peaks);
+    }
+    loop {
+        let more = est.finish() | tru.finish();
+        zero_phase_peaks(&mut est, &mut e_peaks);
+        zero_phase_peaks(&mut tru, &mut t_peaks);
+        if !more {
+            break;
         }
     }
-    est.finish();
-    tru.finish();
-    for ((a, settling), (b, _)) in zero_phase_peaks(&mut est)
-        .into_iter()
-        .zip(zero_phase_peaks(&mut tru))
-    {
-        peaks.push((a, b, settling));
-    }
+    // The same section of each (both analyses see the same stretches).
+    let peaks = e_peaks
+        .iter()
+        .filter_map(|&(start, a, settling)| {
+            t_peaks
+                .iter()
+                .find(|t| t.0 == start)
+                .map(|&(_, b, _)| (a, b, settling))
+        })
+        .collect();
     (pairs, peaks)
 }
 

@@ -369,7 +369,7 @@ impl<'m, 'd> Run<'m, 'd> {
     }
 
     /// The end of the ride: the monitor finishes (the zero-phase D1 held
-    /// for its lookahead is reported).
+    /// for its far end is reported).
     fn finish(
         mut self,
         path: &Path,
@@ -398,7 +398,9 @@ impl<'m, 'd> Run<'m, 'd> {
             .into());
         }
         let observer_rate_hz = design.observer_rate_hz;
-        self.monitor.finish(last);
+        while self.monitor.finish(last) {
+            self.drain();
+        }
         self.drain();
         Ok(AnalysedRide {
             path: path.to_owned(),
