@@ -252,14 +252,16 @@ mod board {
             5.MHz(),
             &mut rcc,
         );
-        let mut cs = gpiob.pb6.into_push_pull_output();
+        // (Both chip selects erased to one type: one copy of the driver for
+        // the two heads, 1.5 KB of flash.)
+        let mut cs = gpiob.pb6.into_push_pull_output().erase();
         cs.set_high();
         // The carbody-floor head (the `carbody-head` set) on the same bus,
         // chip select PC7 (D9): each head its own device on the shared bus.
         let bus = core::cell::RefCell::new(spi);
         let Ok(spi) = RefCellDevice::new_no_delay(&bus, cs);
         let gpioc = dp.GPIOC.split(&mut rcc);
-        let mut floor_cs = gpioc.pc7.into_push_pull_output();
+        let mut floor_cs = gpioc.pc7.into_push_pull_output().erase();
         floor_cs.set_high();
         let Ok(floor_spi) = RefCellDevice::new_no_delay(&bus, floor_cs);
 
