@@ -569,21 +569,23 @@ fn a_board_on_a_line_places_every_event_as_analyse_does() {
     let analyse = ["analyse", rec, "--out", out.to_str().unwrap()];
     ok(&railmon(&[&analyse[..], &on_line].concat()));
     let analysed = events(&out.join("events.jsonl"));
+    // One event: its kind, time and place (the run's end reports several
+    // sections at one time).
+    let same = |a: &serde_json::Value, b: &serde_json::Value| {
+        a["kind"] == b["kind"] && a["time_s"] == b["time_s"] && a["distance_m"] == b["distance_m"]
+    };
     assert!(board.len() >= 4, "{board:?}");
     for b in &board {
         let c = b["chainage_m"].as_f64().unwrap();
         assert!(b["chainage_sigma_m"].as_f64().unwrap() > 0.0, "{b}");
         let a = analysed
             .iter()
-            .find(|a| a["kind"] == b["kind"] && a["time_s"] == b["time_s"])
+            .find(|a| same(a, b))
             .unwrap_or_else(|| panic!("the board's {b} is not among the analysis's events"));
         let want = a["chainage_m"].as_f64().unwrap();
         // Down the line from its last station; f32 on the wire.
         assert!((c - want).abs() < 0.01, "{b} against {a}");
-        let n = named
-            .iter()
-            .find(|n| n["kind"] == b["kind"] && n["time_s"] == b["time_s"])
-            .unwrap();
+        let n = named.iter().find(|n| same(n, b)).unwrap();
         assert_eq!((&n["line"], &n["track"]), (&a["line"], &a["track"]), "{n}");
         let lat = n["lat_deg"].as_f64().unwrap();
         assert!(

@@ -307,6 +307,8 @@ mod board {
                 cost.most_sets = cost.most_sets.max(n);
             }
         }
+        // The recording's end is the run's end.
+        reporter.finish(&mut emit);
         reporter.emit_status(&mut emit);
 
         let stats = sensor.stats();

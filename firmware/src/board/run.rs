@@ -192,6 +192,16 @@ impl<'d> Reporter<'d> {
         }
     }
 
+    /// The end of a recording (a replay's: a board in service never ends):
+    /// what the monitor holds for its far end (the zero-phase D1's last
+    /// sections) is handed to `emit`.
+    pub fn finish(&mut self, emit: &mut impl FnMut(&FrameBody)) {
+        while self.monitor.finish(self.last.time_s) {
+            self.drain(emit);
+        }
+        self.drain(emit);
+    }
+
     /// Hands `emit` the status now, every element's verdict, and the
     /// position if the board knows its line.
     pub fn emit_status(&self, emit: &mut impl FnMut(&FrameBody)) {

@@ -165,6 +165,8 @@ pub fn replay(
             }
         }
     }
+    // The recording's end is the run's end, as on the QEMU board.
+    reporter.finish(&mut emit);
     let status = reporter.status();
     reporter.emit_status(&mut emit);
     let stats = telemetry.stats();
