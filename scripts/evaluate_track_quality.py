@@ -709,10 +709,11 @@ def report(cases, seeds, results, length_m, elapsed, a):
           "(a) estimator: the truth's D1 plus the FFT D1 of the estimation error "
           "(estimated_profile.csv minus the truth) per stretch between restarts, bridges left out; "
           f"correlation and r.m.s. error over the covered length without its first {SKIP_START_M:.0f} m "
-          f"and last {SKIP_END_M:.0f} m. (b) the monitor's own section events (today's causal "
-          "band-pass; 200 m std pooled from two 100 m sections). (b)'s filter alone: the true "
-          "profile through the causal Butterworth band-pass core/src/track/mod.rs describes "
-          "(re-implemented here), same sections: the part of (b)'s error that is the filter's. "
+          f"and last {SKIP_END_M:.0f} m. (b) the monitor's own section events (its zero-phase D1: "
+          "EN 13848-1's ideal band-pass truncated at +-800 m, core/src/track/ideal_d1.rs; the "
+          "monitor's 200 m sections, else two 100 m ones pooled). \"(b)'s filter alone\", for "
+          "reference: the true profile through the causal Butterworth band-pass of the alerts "
+          "that cannot wait (core/src/track/mod.rs, re-implemented here), same sections. "
           "Sections are the monitor's (its origin plus k x 25 m or 100 m, on the track's axis). "
           "Per row: min correlation and max errors over the seeds, events summed, resets max.\n")
     print("| track | km/h | mismatch % | stops | " + " | ".join(c[1] for c in COLUMNS)

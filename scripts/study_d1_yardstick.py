@@ -11,6 +11,10 @@ study feeds the true profile itself (no estimator, no noise) to
     orders 2, 4 and 8 (scipy.signal.sosfiltfilt);
   * the same FFT brick-wall on a window of the section plus a margin M each
     side (line removed, Hann-tapered margins), M = 50-400 m;
+  * the board's zero-phase D1 (core's track/ideal_d1.rs, written again
+    here from its docs): LP(3 m) +-50 m under a Kaiser window (beta 5) at
+    0.25 m, and u - LP(25 m) u under a Tukey window (a fifth of each end
+    tapered) at 1 m, +-800 m, and the same at +-1200 m for comparison;
 and reports, over the sections of each record away from its ends, the
 largest 100 m section peak error (mm) and 200 m standard-deviation error
 (%) against the yardstick: the floor any local D1 leaves before the
@@ -58,6 +62,36 @@ def windowed_fft(z, margin_m, section_m=200.0):
     return out
 
 
+def low_pass(fc, half, dx, window):
+    """The ideal low-pass at fc cycles/m, +-half taps at dx m, windowed,
+    summing to 1."""
+    x = np.arange(-half, half + 1) * dx
+    h = 2 * fc * np.sinc(2 * fc * x) * dx * window
+    return h / h.sum()
+
+
+def ideal_d1(z, long_half=800):
+    """The board's two stages on a periodic record (the yardstick's)."""
+    short = low_pass(1 / 3.0, 200, DX, np.kaiser(401, 5.0))
+    taper = signal.windows.tukey(2 * long_half + 1, 0.2)
+    long = low_pass(1 / 25.0, long_half, 4 * DX, taper)
+    circular = lambda v, h: np.real(np.fft.ifft(np.fft.fft(v) * np.fft.fft(
+        np.roll(np.pad(h, (0, len(v) - len(h))), -(len(h) // 2)))))
+    u = circular(z, short)
+    coarse = u[::4]
+    d = coarse - circular(coarse, long)
+    # Between the 1 m values: the board's windowed sinc (Kaiser beta 7, 16 taps).
+    out = np.zeros(len(z))
+    out[::4] = d
+    for j in (1, 2, 3):
+        t = np.arange(-7, 9) - j / 4.0
+        w = np.sinc(t) * np.i0(7.0 * np.sqrt(np.clip(1 - (t / 8.5) ** 2, 0, None))) / np.i0(7.0)
+        w /= w.sum()
+        v = sum(wm * np.roll(d, -m) for wm, m in zip(w, range(-7, 9)))
+        out[j::4] = v[:len(out[j::4])]
+    return out
+
+
 def errors(d, truth):
     """Largest 100 m peak error (mm) and 200 m std error (%), inner sections."""
     first, n = int(EDGE_M / DX), len(d)
@@ -79,6 +113,8 @@ def main():
                for k in (2, 4, 8)]
     methods += [("FFT brick-wall, margin %d m" % m, lambda z, m=m: windowed_fft(z, m))
                 for m in (50, 100, 200, 400)]
+    methods += [("the board's ideal D1, +-%d m" % m, lambda z, m=m: ideal_d1(z, m))
+                for m in (800, 1200)]
     lines = ["| method | " + " | ".join(TRACKS) + " |", "|---|" + "---|" * len(TRACKS)]
     print("Perfect estimate: largest 100 m peak error mm / 200 m std error % "
           f"over {a.seeds} seeds, sections {EDGE_M:g} m clear of the record's ends")
