@@ -5,7 +5,7 @@
 
 use railmon_core::track::{
     SectionStats, TrackConfig, TrackEvent, TrackQuality, IDEAL_D1_BRIDGE_M, IDEAL_D1_EDGE_M,
-    IDEAL_D1_HOLE_M,
+    IDEAL_D1_HOLE_M, MAX_IRREGULARITY_M,
 };
 use std::f64::consts::PI;
 use std::vec::Vec;
@@ -434,4 +434,91 @@ fn a_dip_raises_a_causal_and_a_zero_phase_alert() {
             assert!(found[1].peak_m < -0.004, "{found:?}");
         }
     }
+}
+
+/// A stretch's very last values are flagged too: the step that gives them
+/// ends the stretch (found in review: a 25 m section holding the last value
+/// alone was reported unflagged).
+#[test]
+fn the_last_values_of_a_stretch_are_flagged() {
+    let mut t = TrackQuality::new(&TrackConfig::default()).unwrap();
+    let (v, fs) = (10.0, 40.0); // a grid mark a push
+    let mut events = Vec::new();
+    let mut time = 0.0;
+    for i in 0..=4000 {
+        time = i as f64 / fs;
+        t.push(time, v as f32, rail(v * time) as f32);
+        events.extend(std::iter::from_fn(|| t.pop_event()));
+    }
+    while t.finish() {
+        events.extend(std::iter::from_fn(|| t.pop_event()));
+    }
+    // A later stretch, 100 m on, closes the last open sections of the first.
+    for i in 1..=400 {
+        t.advance(time + i as f64 / fs, v as f32);
+    }
+    t.break_stretch();
+    let start = time + 400.0 / fs;
+    for i in 1..=4000 {
+        let time = start + i as f64 / fs;
+        t.push(time, v as f32, rail(v * time) as f32);
+        events.extend(std::iter::from_fn(|| t.pop_event()));
+    }
+    while t.finish() {
+        events.extend(std::iter::from_fn(|| t.pop_event()));
+    }
+    let last = zero_phase(&events, 25.0)
+        .into_iter()
+        .rfind(|s| s.start_m < 1000.5)
+        .unwrap();
+    assert!((last.start_m - 1000.0).abs() < 1e-9, "{last:?}");
+    assert!(last.settling, "{last:?}");
+}
+
+/// A hole just short of [`IDEAL_D1_BRIDGE_M`] is bridged: the values held
+/// after it for its far slope are not hole (found in review: holes of
+/// 75–80 m ended the stretch).
+#[test]
+fn a_hole_just_short_of_the_limit_is_bridged() {
+    let hole = IDEAL_D1_BRIDGE_M - 2.0;
+    let legs = [
+        Leg {
+            to: 1000.0,
+            v: 11.0,
+            lift: 0.0,
+            kind: Kind::Trusted,
+        },
+        Leg {
+            to: 1000.0 + hole,
+            v: 11.0,
+            lift: 0.0,
+            kind: Kind::Blind,
+        },
+        Leg {
+            to: 2200.0,
+            v: 11.0,
+            lift: 0.1,
+            kind: Kind::Trusted,
+        },
+    ];
+    let mut t = TrackQuality::new(&TrackConfig::default()).unwrap();
+    let events = drive(&mut t, 200.0, &legs);
+    for s in zero_phase(&events, 25.0) {
+        let (a, b) = (s.start_m, s.start_m + 25.0);
+        let near = b > 1000.0 - IDEAL_D1_HOLE_M - 0.5 && a < 1000.0 + hole + IDEAL_D1_HOLE_M + 0.5;
+        let edge = a < IDEAL_D1_EDGE_M || b > 2200.0 - IDEAL_D1_EDGE_M;
+        assert_eq!(s.settling, near || edge, "at {a}");
+    }
+}
+
+/// A value no rail has (beyond [`MAX_IRREGULARITY_M`]) is rejected, not
+/// filtered (found in review: 3e38 overflowed the reflections).
+#[test]
+fn an_absurd_value_is_rejected() {
+    let mut t = TrackQuality::new(&TrackConfig::default()).unwrap();
+    assert!(!t.push(0.0, 10.0, 0.0).rejected);
+    assert!(t.push(0.1, 10.0, 3e38).rejected);
+    assert!(t.push(0.15, 10.0, 2.0 * MAX_IRREGULARITY_M).rejected);
+    assert!(!t.push(0.2, 10.0, 0.001).rejected);
+    assert_eq!(t.counters().rejected, 2);
 }

@@ -260,6 +260,11 @@ impl IdealD1 {
         self.ended && !self.idle()
     }
 
+    /// Whether the current stretch ended (its last values may all be out).
+    pub(super) fn ended(&self) -> bool {
+        self.ended
+    }
+
     /// Value `i` of the current stretch as fed (the newest [`Z_CAP`]).
     pub(super) fn value(&self, i: u32) -> f32 {
         self.z.get(i)

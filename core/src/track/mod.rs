@@ -26,7 +26,8 @@
 //!   the two straddling each mark are used (no averaging).
 //! * **Speed jumps**: the trapezoid treats the speed as linear between two
 //!   samples, so a jump costs at most `|Δv| · dt / 2` of distance.
-//! * **Non-finite input, non-increasing time**: the sample is skipped and
+//! * **Non-finite input, non-increasing time, an irregularity beyond
+//!   [`MAX_IRREGULARITY_M`]**: the sample is skipped and
 //!   counted in [`TrackCounters::rejected`]; the next valid sample's `dt`
 //!   bridges it (so distance stays right).
 //! * **Gaps** (`dt > max_gap_s`): distance still advances by the trapezoid
@@ -139,7 +140,10 @@ const HOLE_CAPACITY: usize = 12;
 /// Most steps of the zero-phase D1's filtering per push (about 8 k
 /// instructions each on a Cortex-M4F): a steady run needs one per coarse
 /// metre, a bridge's backlog and a stretch's end (its last 860 m) come out
-/// over some pushes.
+/// over some pushes. (Beyond it only when the ring of values not yet
+/// filtered is full: at a few pushes a metre or fewer, which the monitor's
+/// 250 Hz does not come near; and values arriving while a stretch's end
+/// comes out are not taken: 13 m at 30 m/s and 250 Hz.)
 const IDEAL_STEPS_PER_PUSH: usize = 8;
 
 /// The first metres of a stretch are flagged settling: the causal
@@ -152,6 +156,11 @@ pub const MAX_SECTION_M: f64 = 100_000.0;
 
 /// Speeds above this are rejected as non-physical, m/s.
 pub const MAX_SPEED_M_S: f32 = 150.0;
+
+/// Irregularities larger than this are rejected as non-physical, m (an
+/// estimate's level wanders by metres over a long run at most; a value near
+/// `f32::MAX` would overflow the zero-phase D1's reflections).
+pub const MAX_IRREGULARITY_M: f32 = 1000.0;
 
 /// EN 13848 D1 band: shortest wavelength, m.
 pub const D1_SHORT_WAVELENGTH_M: f64 = 3.0;
@@ -830,6 +839,7 @@ impl TrackQuality {
         if !(time_s.is_finite()
             && speed_m_s.is_finite()
             && irregularity_m.is_finite()
+            && libm::fabsf(irregularity_m) <= MAX_IRREGULARITY_M
             && speed_m_s <= MAX_SPEED_M_S)
         {
             return self.reject(out);
@@ -982,17 +992,19 @@ impl TrackQuality {
             self.feed_ideal(raw + self.bridge.offset, out);
             return;
         }
-        if self.hole_too_long(mark) {
-            self.end_ideal(out);
-            return;
-        }
         let b = &mut self.bridge;
         if b.resume_first + b.resume.len() as u64 != mark {
             b.resume.clear();
         }
         if b.resume.is_empty() {
-            b.resume_first = mark;
+            // The hole ends here (the values held after it are not hole).
+            if self.hole_too_long(mark) {
+                self.end_ideal(out);
+                return;
+            }
+            self.bridge.resume_first = mark;
         }
+        let b = &mut self.bridge;
         // (Never full here: it is bridged when it has `needed` values.)
         let _ = b.resume.push(raw);
         if b.resume.len() > self.slope_marks() {
@@ -1135,7 +1147,9 @@ impl TrackQuality {
                 break;
             }
         }
-        let ended = self.ideal.flushing() && self.ideal.last() - i < edge;
+        // (`ended`, not `flushing`: the step that gives the last values has
+        // already made the stretch idle.)
+        let ended = self.ideal.ended() && self.ideal.last() - i < edge;
         i < edge
             || ended
             || self
