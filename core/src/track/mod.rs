@@ -780,7 +780,7 @@ impl TrackQuality {
     pub fn finish(&mut self) -> bool {
         let mut out = TrackOutput::default();
         if !self.ideal.flushing() {
-            self.end_ideal(&mut out);
+            self.end_ideal();
         }
         // One step queues at most four values' sections and alerts.
         let room = RATIO_MAX * (MAX_SECTION_SCALES + 1);
@@ -817,7 +817,7 @@ impl TrackQuality {
         }
         self.break_pending = true;
         let mut out = TrackOutput::default();
-        self.miss_ideal(self.next_mark, &mut out);
+        self.miss_ideal(self.next_mark);
         self.catch_up(&mut out);
     }
 
@@ -878,7 +878,7 @@ impl TrackQuality {
             self.counters.gap_samples = self.counters.gap_samples.saturating_add(sat32(marks));
             self.next_mark = last.saturating_add(1);
             self.prime_pending = true;
-            self.miss_ideal(self.next_mark, &mut out);
+            self.miss_ideal(self.next_mark);
             self.catch_up(&mut out);
             return out;
         }
@@ -903,7 +903,7 @@ impl TrackQuality {
                 .saturating_add(sat32(skipped));
             self.next_mark = last.saturating_add(1);
             self.prime_pending = true;
-            self.miss_ideal(self.next_mark, &mut out);
+            self.miss_ideal(self.next_mark);
         }
         self.catch_up(&mut out);
         out
@@ -973,7 +973,7 @@ impl TrackQuality {
             return; // the next stretch starts when this one is out
         }
         if self.settling {
-            self.miss_ideal(mark.saturating_add(1), out);
+            self.miss_ideal(mark.saturating_add(1));
             return;
         }
         if self.ideal.idle() {
@@ -999,7 +999,7 @@ impl TrackQuality {
         if b.resume.is_empty() {
             // The hole ends here (the values held after it are not hole).
             if self.hole_too_long(mark) {
-                self.end_ideal(out);
+                self.end_ideal();
                 return;
             }
             self.bridge.resume_first = mark;
@@ -1014,7 +1014,7 @@ impl TrackQuality {
 
     /// Marks before `upto` were not fed: a hole in the zero-phase D1's
     /// stretch, ended when it grows beyond [`IDEAL_D1_BRIDGE_M`].
-    fn miss_ideal(&mut self, upto: u64, out: &mut TrackOutput) {
+    fn miss_ideal(&mut self, upto: u64) {
         if self.ideal.idle() || self.ideal.flushing() {
             return;
         }
@@ -1028,7 +1028,7 @@ impl TrackQuality {
                 self.bridge.resume.clear();
             }
             if self.hole_too_long(upto) {
-                self.end_ideal(out);
+                self.end_ideal();
             }
         }
     }
@@ -1064,7 +1064,7 @@ impl TrackQuality {
         let held = b.resume.len();
         if held < 2 || self.bridge.holes.is_full() {
             // Too little to bridge with, or too many bridges in flight.
-            self.end_ideal(out);
+            self.end_ideal();
             return;
         }
         let s1 = (b.resume[held - 1] - b.resume[0]) / ((held - 1) as f32 * step);
@@ -1117,9 +1117,10 @@ impl TrackQuality {
         }
     }
 
-    /// Ends the zero-phase D1's stretch (a short held tail bridged first is
-    /// not: it is left out); its last values come out of [`Self::flush_ideal`].
-    fn end_ideal(&mut self, _out: &mut TrackOutput) {
+    /// Ends the zero-phase D1's stretch (values held after a hole, too few
+    /// for a bridge, are left out); its last values come out of
+    /// [`Self::catch_up`], a few steps a push, or [`Self::finish`].
+    fn end_ideal(&mut self) {
         self.bridge.resume.clear();
         self.bridge.hole_from = None;
         self.ideal.end();
