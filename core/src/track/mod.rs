@@ -985,10 +985,10 @@ impl TrackQuality {
             return;
         }
         let next = self.bridge.first + u64::from(self.ideal.fed());
-        if self.bridge.hole_from.is_none() && (mark != next || self.bridge.broken) {
-            self.bridge.hole_from = Some(next);
+        if !self.bridge.in_hole && (mark != next || self.bridge.broken) {
+            self.bridge.in_hole = true;
         }
-        if self.bridge.hole_from.is_none() {
+        if !self.bridge.in_hole {
             self.feed_ideal(raw + self.bridge.offset, out);
             return;
         }
@@ -1019,10 +1019,10 @@ impl TrackQuality {
             return;
         }
         let next = self.bridge.first + u64::from(self.ideal.fed());
-        if upto > next && self.bridge.hole_from.is_none() {
-            self.bridge.hole_from = Some(next);
+        if upto > next {
+            self.bridge.in_hole = true;
         }
-        if self.bridge.hole_from.is_some() {
+        if self.bridge.in_hole {
             let r = &self.bridge;
             if r.resume_first + r.resume.len() as u64 != upto {
                 self.bridge.resume.clear();
@@ -1086,12 +1086,13 @@ impl TrackQuality {
             self.feed_ideal(v, out);
         }
         let resume = core::mem::take(&mut self.bridge.resume);
-        let a_i = a;
-        let b_i = a.saturating_add(sat32(gap));
-        let _ = self.bridge.holes.push_back((a_i, b_i));
+        let _ = self
+            .bridge
+            .holes
+            .push_back((a, a.saturating_add(sat32(gap))));
         self.bridge.offset = offset;
         self.bridge.broken = false;
-        self.bridge.hole_from = None;
+        self.bridge.in_hole = false;
         for x in resume {
             self.feed_ideal(x + offset, out);
         }
@@ -1122,7 +1123,7 @@ impl TrackQuality {
     /// [`Self::catch_up`], a few steps a push, or [`Self::finish`].
     fn end_ideal(&mut self) {
         self.bridge.resume.clear();
-        self.bridge.hole_from = None;
+        self.bridge.in_hole = false;
         self.ideal.end();
     }
 
@@ -1218,8 +1219,9 @@ struct Bridge {
     first: u64,
     /// Level added to the estimate since the last restart bridged.
     offset: f32,
-    /// First mark not fed since the last value fed.
-    hole_from: Option<u64>,
+    /// Marks were missed since the last value fed (a hole, which starts
+    /// at `first` + the values fed).
+    in_hole: bool,
     /// The estimate restarted (its level jumped) since the last value fed.
     broken: bool,
     /// Values after a hole, held for the slope there, from grid mark
